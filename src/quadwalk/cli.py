@@ -1,0 +1,169 @@
+"""The command line: parse, call the library, report errors.
+
+Every user error is one line on stderr and exit status 2; nothing here
+computes motion or geometry itself.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+
+from quadwalk.errors import InputError
+from quadwalk.path import Path, PathGraph, build_path, load_path_graph
+from quadwalk.path.graph import SENSE_NAMES
+from quadwalk.util import atomic_write
+
+
+def example_file(name: str) -> FilePath:
+    """Path of a bundled example graph, e.g. ``example_file("fig2")``."""
+    return FilePath(str(resources.files("quadwalk") / "examples" / f"{name}.json"))
+
+
+def path_segments_json(path: Path) -> list[dict[str, Any]]:
+    """The ``segments`` list of ``quadwalk path --json``."""
+    out = []
+    for j, label in enumerate(path.labels):
+        seg: dict[str, Any] = {
+            "label": label,
+            "kind": "arc" if path.is_arc[j] else "line",
+            "start": path.start[j].tolist(),
+            "end": path.end[j].tolist(),
+            "length": float(path.length[j]),
+            "start_heading": float(path.heading0[j]),
+            "end_heading": float(path.heading1[j]),
+        }
+        if path.is_arc[j]:
+            sense = int(np.sign(path.curvature[j]))
+            seg |= {
+                "center": path.center[j].tolist(),
+                "radius": float(path.radius[j]),
+                "sense": SENSE_NAMES[sense],
+                "sweep": float(path.sweep[j]),
+            }
+        out.append(seg)
+    return out
+
+
+def path_summary(graph: PathGraph, path: Path) -> str:
+    """Human summary: one line per segment and the total length."""
+    kind = "closed" if graph.closed else "open"
+    lines = [f"path graph: {len(graph.circles)} circles, {kind}, tangents "
+             + " ".join(t[:3] for t in graph.tangents)]
+    lines.append(f"{'seg':>4}  {'kind':4}  {'length':>8}  {'start':>18}  {'end':>18}  detail")
+    for j, label in enumerate(path.labels):
+        x0, y0 = path.start[j]
+        x1, y1 = path.end[j]
+        if path.is_arc[j]:
+            c = path.circle[j] + 1
+            sense = SENSE_NAMES[int(np.sign(path.curvature[j]))]
+            detail = f"C{c} r={path.radius[j]:g} {sense} sweep={np.degrees(path.sweep[j]):+.1f}°"
+        else:
+            detail = f"heading {np.degrees(path.heading0[j]):.1f}°"
+        lines.append(
+            f"{label:>4}  {'arc' if path.is_arc[j] else 'line':4}  {path.length[j]:8.3f}  "
+            f"({x0:7.3f}, {y0:7.3f})  ({x1:7.3f}, {y1:7.3f})  {detail}"
+        )
+    lines.append(f"total length {path.total_length:.3f} m")
+    return "\n".join(lines)
+
+
+def write_samples(path: Path, out: FilePath, step: float) -> int:
+    """Write ``s,x,y,heading,curvature,label`` rows every ``step`` metres."""
+    if not (step > 0 and np.isfinite(step)):
+        raise InputError(f"--step must be a positive number, got {step}")
+    L = path.total_length
+    s = np.arange(0.0, L, step)
+    s = np.append(s, L) if (s.size == 0 or s[-1] < L) and not path.closed else s
+    pts = path.evaluate(s)
+    labels = np.asarray(path.labels)[pts.segment]
+    with atomic_write(out, "w") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(["s", "x", "y", "heading", "curvature", "label"])
+        for row in zip(s, pts.position[:, 0], pts.position[:, 1], pts.heading,
+                       pts.curvature, labels, strict=True):
+            w.writerow([f"{row[0]:.6f}", f"{row[1]:.9f}", f"{row[2]:.9f}", f"{row[3]:.9f}",
+                        f"{row[4]:.9f}", row[5]])
+    return len(s)
+
+
+def plot_path_file(graph: PathGraph, path: Path, out: FilePath) -> None:
+    from quadwalk.render.plots import _new_figure, plot_path_graph, save_figure
+
+    fig, ax = _new_figure()
+    plot_path_graph(graph, path, ax)
+    save_figure(fig, out)
+
+
+def cmd_path(args: argparse.Namespace) -> int:
+    graph = load_path_graph(args.file)
+    path = build_path(graph)
+    if args.plot:
+        plot_path_file(graph, path, args.plot)
+    if args.samples:
+        n = write_samples(path, args.samples, args.step)
+        print(f"wrote {n} samples to {args.samples}", file=sys.stderr)
+    if args.json:
+        doc = {"length": path.total_length, "closed": graph.closed,
+               "segments": path_segments_json(path)}
+        print(json.dumps(doc, indent=2))
+    else:
+        print(path_summary(graph, path))
+        if args.plot:
+            print(f"wrote {args.plot}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    out = FilePath(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    graph = load_path_graph(example_file("fig2"))
+    path = build_path(graph)
+    print(path_summary(graph, path))
+    plot = out / "path.png"
+    plot_path_file(graph, path, plot)
+    print(f"wrote {plot}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="quadwalk", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser("demo", help="run the main job on the bundled Fig. 2 path graph")
+    d.add_argument("--out", default="quadwalk-demo", type=FilePath,
+                   help="output directory (default ./quadwalk-demo)")
+    d.set_defaults(func=cmd_demo)
+
+    q = sub.add_parser("path", help="summarise, plot or sample a path graph file")
+    q.add_argument("file", type=FilePath, help="path graph JSON")
+    q.add_argument("--json", action="store_true", help="print the segments as JSON")
+    q.add_argument("--plot", type=FilePath, metavar="OUT", help="draw the graph (png/svg/pdf)")
+    q.add_argument("--samples", type=FilePath, metavar="OUT.csv", help="write samples as CSV")
+    q.add_argument("--step", type=float, default=0.01, help="sample spacing, metres")
+    q.set_defaults(func=cmd_path)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except InputError as e:
+        print(f"quadwalk: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("quadwalk: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,10 @@
+"""Render stage: pictures of what the other stages produce.
+
+It owns everything a person looks at: plots of the path graph drawn like the
+paper's Fig. 3 (numbered circles, faint candidate tangents, the thick path with
+labelled arcs and lines). It reads path graphs and paths and never changes them.
+"""
+
+from quadwalk.render.plots import plot_path_graph, save_figure
+
+__all__ = ["plot_path_graph", "save_figure"]

@@ -1,0 +1,62 @@
+"""Small helpers shared by every stage: atomic output files."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO, Any
+
+from quadwalk.errors import InputError
+
+
+@contextlib.contextmanager
+def atomic_write(file: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``file``; rename it into place on success.
+
+    An exception inside the block removes the temporary file, so a failed or
+    interrupted write never leaves a truncated output and never replaces an
+    existing file with a partial one.
+    """
+    target = Path(file)
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{target}: directory {parent} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=parent)
+    except OSError as e:
+        raise InputError(f"{target}: cannot write: {e.strerror}") from None
+    try:
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
+            yield f
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+@contextlib.contextmanager
+def atomic_path(file: str | os.PathLike[str]) -> Iterator[Path]:
+    """Like :func:`atomic_write`, but yields a temporary *path* for writers that
+    open files themselves (matplotlib, ffmpeg). The suffix is kept so that
+    writers choosing a format by extension still do.
+    """
+    target = Path(file)
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{target}: directory {parent} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix, dir=parent)
+    except OSError as e:
+        raise InputError(f"{target}: cannot write: {e.strerror}") from None
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
