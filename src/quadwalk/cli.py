@@ -56,8 +56,10 @@ def path_segments_json(path: Path) -> list[dict[str, Any]]:
 def path_summary(graph: PathGraph, path: Path) -> str:
     """Human summary: one line per segment and the total length."""
     kind = "closed" if graph.closed else "open"
-    lines = [f"path graph: {len(graph.circles)} circles, {kind}, tangents "
-             + " ".join(t[:3] for t in graph.tangents)]
+    lines = [
+        f"path graph: {len(graph.circles)} circles, {kind}, tangents "
+        + " ".join(t[:3] for t in graph.tangents)
+    ]
     lines.append(f"{'seg':>4}  {'kind':4}  {'length':>8}  {'start':>18}  {'end':>18}  detail")
     for j, label in enumerate(path.labels):
         x0, y0 = path.start[j]
@@ -88,10 +90,25 @@ def write_samples(path: Path, out: FilePath, step: float) -> int:
     with atomic_write(out, "w") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["s", "x", "y", "heading", "curvature", "label"])
-        for row in zip(s, pts.position[:, 0], pts.position[:, 1], pts.heading,
-                       pts.curvature, labels, strict=True):
-            w.writerow([f"{row[0]:.6f}", f"{row[1]:.9f}", f"{row[2]:.9f}", f"{row[3]:.9f}",
-                        f"{row[4]:.9f}", row[5]])
+        for row in zip(
+            s,
+            pts.position[:, 0],
+            pts.position[:, 1],
+            pts.heading,
+            pts.curvature,
+            labels,
+            strict=True,
+        ):
+            w.writerow(
+                [
+                    f"{row[0]:.6f}",
+                    f"{row[1]:.9f}",
+                    f"{row[2]:.9f}",
+                    f"{row[3]:.9f}",
+                    f"{row[4]:.9f}",
+                    row[5],
+                ]
+            )
     return len(s)
 
 
@@ -112,8 +129,11 @@ def cmd_path(args: argparse.Namespace) -> int:
         n = write_samples(path, args.samples, args.step)
         print(f"wrote {n} samples to {args.samples}", file=sys.stderr)
     if args.json:
-        doc = {"length": path.total_length, "closed": graph.closed,
-               "segments": path_segments_json(path)}
+        doc = {
+            "length": path.total_length,
+            "closed": graph.closed,
+            "segments": path_segments_json(path),
+        }
         print(json.dumps(doc, indent=2))
     else:
         print(path_summary(graph, path))
@@ -139,8 +159,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     d = sub.add_parser("demo", help="run the main job on the bundled Fig. 2 path graph")
-    d.add_argument("--out", default="quadwalk-demo", type=FilePath,
-                   help="output directory (default ./quadwalk-demo)")
+    d.add_argument(
+        "--out",
+        default="quadwalk-demo",
+        type=FilePath,
+        help="output directory (default ./quadwalk-demo)",
+    )
     d.set_defaults(func=cmd_demo)
 
     q = sub.add_parser("path", help="summarise, plot or sample a path graph file")

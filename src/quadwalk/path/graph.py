@@ -129,9 +129,7 @@ class PathGraph:
         n = len(self.circles)
         pairs = range(n if self.closed else n - 1)
         return tuple(
-            "external"
-            if self.circles[i].sense == self.circles[(i + 1) % n].sense
-            else "internal"
+            "external" if self.circles[i].sense == self.circles[(i + 1) % n].sense else "internal"
             for i in pairs
         )
 
@@ -151,7 +149,9 @@ class PathGraph:
         return np.array([c.sense for c in self.circles], int)
 
 
-def senses_from_tangents(first_sense: int, tangents: Sequence[str], n: int, closed: bool) -> list[int]:
+def senses_from_tangents(
+    first_sense: int, tangents: Sequence[str], n: int, closed: bool
+) -> list[int]:
     """Propagate C1's sense along the tangent kinds (internal flips, external keeps)."""
     expected = n if closed else n - 1
     if len(tangents) != expected:
@@ -252,7 +252,9 @@ def build_path(graph: PathGraph) -> Path:
             c = C[i]
             p0 = c + R[i] * np.array([math.cos(entry), math.sin(entry)])
             end_angle = entry + S[i] * sweep
-            p1 = p_a[i] if i < m else c + R[i] * np.array([math.cos(end_angle), math.sin(end_angle)])
+            p1 = (
+                p_a[i] if i < m else c + R[i] * np.array([math.cos(end_angle), math.sin(end_angle)])
+            )
             labels.append(f"A{2 * i + 1}")
             is_arc.append(True)
             start.append(p0)

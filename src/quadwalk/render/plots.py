@@ -65,14 +65,32 @@ def plot_path_graph(
     if ax is None:
         _, ax = _new_figure()
     theta = np.linspace(0.0, 2 * np.pi, 361)
-    span = np.ptp(np.concatenate([graph.centers + graph.radii[:, None],
-                                  graph.centers - graph.radii[:, None]]), axis=0).max()
+    span = np.ptp(
+        np.concatenate(
+            [graph.centers + graph.radii[:, None], graph.centers - graph.radii[:, None]]
+        ),
+        axis=0,
+    ).max()
     for i, c in enumerate(graph.circles, 1):
-        ax.plot(c.center[0] + c.radius * np.cos(theta), c.center[1] + c.radius * np.sin(theta),
-                color=FAINT, lw=1.0, zorder=1)
+        ax.plot(
+            c.center[0] + c.radius * np.cos(theta),
+            c.center[1] + c.radius * np.sin(theta),
+            color=FAINT,
+            lw=1.0,
+            zorder=1,
+        )
         ax.plot(*c.center, marker="+", color=FAINT, ms=6, zorder=1)
-        ax.annotate(f"C{i}", c.center, ha="center", va="center", fontsize=10,
-                    color="#555b66", zorder=2, xytext=(0, -11), textcoords="offset points")
+        ax.annotate(
+            f"C{i}",
+            c.center,
+            ha="center",
+            va="center",
+            fontsize=10,
+            color="#555b66",
+            zorder=2,
+            xytext=(0, -11),
+            textcoords="offset points",
+        )
     for seg in candidate_tangents(graph):
         ax.plot(seg[:, 0], seg[:, 1], color=FAINT, lw=0.7, ls="--", zorder=1)
 
@@ -94,14 +112,27 @@ def plot_path_graph(
             continue
         p, h = at.position[j], at.heading[j]
         d = 0.02 * span * np.array([np.cos(h), np.sin(h)])
-        ax.annotate("", xy=p + d, xytext=p - d, zorder=4,
-                    arrowprops={"arrowstyle": "-|>", "color": PATH_COLOR, "lw": 0,
-                                "mutation_scale": 16})
+        ax.annotate(
+            "",
+            xy=p + d,
+            xytext=p - d,
+            zorder=4,
+            arrowprops={"arrowstyle": "-|>", "color": PATH_COLOR, "lw": 0, "mutation_scale": 16},
+        )
         # Arcs are labelled outside their circle, lines on their left.
         side = -np.sign(path.curvature[j]) if path.is_arc[j] else 1.0
         q = p + side * offset * normal[j]
-        ax.text(q[0], q[1], label, ha="center", va="center", fontsize=9, zorder=5,
-                color="#b3261e" if path.is_arc[j] else "#1b6e20", fontweight="bold")
+        ax.text(
+            q[0],
+            q[1],
+            label,
+            ha="center",
+            va="center",
+            fontsize=9,
+            zorder=5,
+            color="#b3261e" if path.is_arc[j] else "#1b6e20",
+            fontweight="bold",
+        )
     ax.plot(*path.start[0], marker="o", color=PATH_COLOR, ms=7, zorder=5)
     if not path.closed:
         ax.plot(*path.end[-1], marker="s", color=PATH_COLOR, ms=7, zorder=5)
