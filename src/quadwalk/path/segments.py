@@ -185,9 +185,16 @@ class Path:
         Ax, Ay, Bx, By, rho = self._affine
         k = self.curvature[seg]
         h = self.heading0[seg] + k * t
-        r = rho[seg]
-        x = Ax[seg] + t * Bx[seg] + r * np.sin(h)
-        y = Ay[seg] + t * By[seg] - r * np.cos(h)
+        x = Ax[seg] + t * Bx[seg]
+        y = Ay[seg] + t * By[seg]
+        # Trigonometry only where it is needed: on lines rho = 0 and the
+        # sines would be thrown away (they are most of the cost).
+        on_arc = np.flatnonzero(self.is_arc[seg])
+        if on_arc.size:
+            hf = h.reshape(-1)[on_arc]
+            r = rho[seg.reshape(-1)[on_arc]]
+            x.reshape(-1)[on_arc] += r * np.sin(hf)
+            y.reshape(-1)[on_arc] -= r * np.cos(hf)
         if self.closed:
             h = h + lap * self.turn_per_lap
         return PathPoints(np.stack([x, y], axis=-1), h, k, seg)
