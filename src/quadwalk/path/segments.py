@@ -161,7 +161,7 @@ class Path:
         # side="right" on segment ends never lands on a zero-length segment
         # and gives the segment that *starts* at a joint.
         seg = np.searchsorted(self.s1, s_loc, side="right")
-        np.minimum(seg, len(self) - 1, out=seg)
+        seg = np.minimum(seg, len(self) - 1)  # no out=: a 0-d query gives a scalar
         t = s_loc - self.s0[seg]
         return seg, t, lap
 
@@ -185,8 +185,10 @@ class Path:
         Ax, Ay, Bx, By, rho = self._affine
         k = self.curvature[seg]
         h = self.heading0[seg] + k * t
-        x = Ax[seg] + t * Bx[seg]
-        y = Ay[seg] + t * By[seg]
+        # Arrays, 0-d for a scalar query (not numpy scalars), so the in-place arc terms
+        # below land in x, y and not in a temporary copy.
+        x = np.asarray(Ax[seg] + t * Bx[seg], dtype=float)
+        y = np.asarray(Ay[seg] + t * By[seg], dtype=float)
         # Trigonometry only where it is needed: on lines rho = 0 and the
         # sines would be thrown away (they are most of the cost).
         on_arc = np.flatnonzero(self.is_arc[seg])
