@@ -1,0 +1,209 @@
+"""The Animation: everything downstream (metrics, export, render, editor) reads this.
+
+An :class:`Animation` holds F frames of one dog. World frame: x-y ground
+plane, z up, metres, seconds, radians. Quaternions are (x, y, z, w).
+
+Saved as ``.npz`` (:func:`save_animation` / :func:`load_animation`) with
+these arrays:
+
+==================  ==============  =========================================
+name                shape, dtype    meaning
+==================  ==============  =========================================
+``time``            (F,) f8         seconds from the start
+``fps``             () f8           frames per second
+``s``               (F,) f8         arc length of the body centre, metres
+                                    (grows over laps of a closed path)
+``curvature``       (F,) f8         path curvature at ``s``, 1/m, + left
+``lean``            (F,) f8         torso roll, radians, + toward the left
+                                    (the inside of a left turn)
+``speed``           (F,) f8         body speed, m/s
+``phase``           (F,) f8         gait cycles completed (stride phase)
+``segment``         (F,) i4         index into ``segment_labels``
+``segment_labels``  (M,) str        path segment labels, ``A1``, ``L2``, ...
+``label``           (F,) str        segment label per frame
+``joint_names``     (J,) str        see :mod:`quadwalk.body.skeleton`
+``joint_parents``   (J,) i4         parent index, -1 for the root
+``joint_offsets``   (J, 3) f8       rest translation in the parent frame, m
+``root_position``   (F, 3) f8       world position of the root joint, m
+``joint_rotation``  (F, J, 4) f4    local rotation of every joint (xyzw);
+                                    entry 0 is the root's world rotation
+``joint_position``  (F, J, 3) f8    world joint positions, m (forward
+                                    kinematics of the above)
+``foot_names``      (4,) str        LF, RF, LH, RH
+``foot_position``   (F, 4, 3) f8    world paw positions, m
+``contact``         (F, 4) bool     foot on the ground
+``duty_factor``     () f8           the gait's duty factor
+``phase_offsets``   (4,) f8         the gait's per-leg phase offsets, cycles
+``gait``            () str          gait name
+``size``            () f8           dog size (1 = Labrador)
+``path_json``       () str          the path graph the dog walked (JSON)
+==================  ==============  =========================================
+
+Local rotations are stored as float32 (they are most of the memory); world
+positions are computed from them in float64.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from quadwalk.body.skeleton import LEGS, Skeleton
+from quadwalk.body.transforms import matrices_from_quaternions
+from quadwalk.errors import InputError
+from quadwalk.util import atomic_write
+
+
+@dataclass(frozen=True, eq=False)
+class Animation:
+    """F frames of one dog walking a path. See the module docstring for fields."""
+
+    skeleton: Skeleton
+    fps: float
+    time: NDArray[np.float64]
+    s: NDArray[np.float64]
+    curvature: NDArray[np.float64]
+    lean: NDArray[np.float64]
+    speed: NDArray[np.float64]
+    phase: NDArray[np.float64]
+    segment: NDArray[np.int32]
+    segment_labels: tuple[str, ...]
+    root_position: NDArray[np.float64]
+    joint_rotation: NDArray[np.float32]
+    foot_position: NDArray[np.float64]
+    contact: NDArray[np.bool_]
+    duty_factor: float
+    phase_offsets: NDArray[np.float64]
+    gait: str
+    path_json: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.time)
+
+    @property
+    def label(self) -> NDArray[np.str_]:
+        """Segment label per frame, shape (F,)."""
+        return np.asarray(self.segment_labels)[self.segment]
+
+    @cached_property
+    def world_matrices(self) -> NDArray[np.float64]:
+        """World rotation of every joint, shape (F, J, 3, 3)."""
+        local = matrices_from_quaternions(self.joint_rotation.astype(np.float64))
+        W = np.empty_like(local)
+        for j, p in enumerate(self.skeleton.parents):
+            W[:, j] = local[:, j] if p < 0 else W[:, p] @ local[:, j]
+        return W
+
+    @cached_property
+    def joint_position(self) -> NDArray[np.float64]:
+        """World joint positions, shape (F, J, 3), metres (forward kinematics)."""
+        W = self.world_matrices
+        off = self.skeleton.offsets
+        P = np.empty(W.shape[:2] + (3,))
+        for j, p in enumerate(self.skeleton.parents):
+            P[:, j] = self.root_position if p < 0 else P[:, p] + W[:, p] @ off[j]
+        return P
+
+    def paw_position(self) -> NDArray[np.float64]:
+        """World paw joint positions from forward kinematics, shape (F, 4, 3)."""
+        return self.joint_position[:, self.skeleton.paw_indices]
+
+
+def animation_arrays(anim: Animation) -> dict[str, np.ndarray]:
+    """The documented ``.npz`` arrays of an animation."""
+    sk = anim.skeleton
+    return {
+        "time": anim.time,
+        "fps": np.float64(anim.fps),
+        "s": anim.s,
+        "curvature": anim.curvature,
+        "lean": anim.lean,
+        "speed": anim.speed,
+        "phase": anim.phase,
+        "segment": anim.segment.astype(np.int32),
+        "segment_labels": np.asarray(anim.segment_labels),
+        "label": anim.label,
+        "joint_names": np.asarray(sk.names),
+        "joint_parents": sk.parents.astype(np.int32),
+        "joint_offsets": sk.offsets,
+        "root_position": anim.root_position,
+        "joint_rotation": anim.joint_rotation.astype(np.float32),
+        "joint_position": anim.joint_position,
+        "foot_names": np.asarray(LEGS),
+        "foot_position": anim.foot_position,
+        "contact": anim.contact,
+        "duty_factor": np.float64(anim.duty_factor),
+        "phase_offsets": anim.phase_offsets,
+        "gait": np.asarray(anim.gait),
+        "size": np.float64(sk.size),
+        "path_json": np.asarray(anim.path_json),
+        "meta_json": np.asarray(json.dumps(anim.meta)),
+    }
+
+
+def save_animation(anim: Animation, file: str | FilePath) -> None:
+    """Write the animation as a compressed ``.npz``, atomically."""
+    with atomic_write(file, "wb") as f:
+        np.savez_compressed(f, **animation_arrays(anim))
+
+
+_REQUIRED = ("time", "fps", "s", "curvature", "lean", "speed", "phase", "segment",
+             "segment_labels", "joint_names", "joint_parents", "joint_offsets", "root_position",
+             "joint_rotation", "foot_position", "contact", "duty_factor", "phase_offsets",
+             "gait", "size")
+
+
+def load_animation(file: str | FilePath) -> Animation:
+    """Read an animation ``.npz``; a missing, corrupt or incomplete file is an InputError."""
+    file = FilePath(file)
+    try:
+        with np.load(file, allow_pickle=False) as z:
+            missing = [k for k in _REQUIRED if k not in z.files]
+            if missing:
+                raise InputError(f"{file}: not a quadwalk animation (no array {missing[0]!r})")
+            d = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise InputError(f"{file}: no such file") from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
+        raise InputError(f"{file}: not a readable .npz file ({e})") from None
+    F = d["time"].shape[0]
+    J = d["joint_names"].shape[0]
+    if d["joint_rotation"].shape != (F, J, 4) or d["foot_position"].shape != (F, 4, 3):
+        raise InputError(f"{file}: inconsistent array shapes (joint_rotation, foot_position)")
+    sk = Skeleton(
+        names=tuple(str(n) for n in d["joint_names"]),
+        parents=d["joint_parents"].astype(np.intp),
+        offsets=d["joint_offsets"].astype(np.float64),
+        size=float(d["size"]),
+    )
+    meta = json.loads(str(d["meta_json"])) if "meta_json" in d else {}
+    return Animation(
+        skeleton=sk,
+        fps=float(d["fps"]),
+        time=d["time"],
+        s=d["s"],
+        curvature=d["curvature"],
+        lean=d["lean"],
+        speed=d["speed"],
+        phase=d["phase"],
+        segment=d["segment"].astype(np.int32),
+        segment_labels=tuple(str(x) for x in d["segment_labels"]),
+        root_position=d["root_position"],
+        joint_rotation=d["joint_rotation"].astype(np.float32),
+        foot_position=d["foot_position"],
+        contact=d["contact"].astype(bool),
+        duty_factor=float(d["duty_factor"]),
+        phase_offsets=d["phase_offsets"],
+        gait=str(d["gait"]),
+        path_json=str(d["path_json"]) if "path_json" in d else "",
+        meta=meta,
+    )

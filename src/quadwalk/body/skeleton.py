@@ -1,0 +1,156 @@
+"""The dog's skeleton: joint names, hierarchy and rest pose, scaled by ``size``.
+
+Frames: the dog faces +x, +y is its left, +z is up; metres. In the rest (bind)
+pose every joint's local rotation is the identity: the axial skeleton runs
+along x, the legs hang straight down (-z). A joint is named after the bone
+that starts at it, so ``LF_radius`` sits at the left fore elbow and
+``LF_paw`` at the left fore foot's ground contact point.
+
+Proportions are those of a Labrador retriever (withers about 0.57 m): limb
+segment lengths scapula 0.08, humerus 0.15, radius/ulna 0.18, metacarpus
+0.07 m; femur 0.16, tibia 0.18, metatarsus 0.11 m, as measured for medium
+retriever-type dogs (Fischer & Lilje, *Dogs in Motion*, VDH 2011, limb
+segment proportions of Labrador retrievers; issue #3 of this project). Trunk
+and neck dimensions are estimated from the same breed's conformation:
+shoulder–hip distance 0.52 m, hip joint 0.40 m and shoulder joint about 0.38 m
+above the ground when standing.
+
+Joints (stable order, parent first)::
+
+    root            ground point under the body centre (carries heading and lean)
+    spine_mid       body centre, mid back
+    spine_front, chest, neck1, neck2, head          forward chain
+    spine_rear, pelvis, tail1..tail4                backward chain
+    {L,R}F_scapula, _humerus, _radius, _metacarpus, _paw   fore legs (parent chest)
+    {L,R}H_femur, _tibia, _metatarsus, _paw                hind legs (parent pelvis)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+LEGS = ("LF", "RF", "LH", "RH")
+FORE_BONES = ("scapula", "humerus", "radius", "metacarpus", "paw")
+HIND_BONES = ("femur", "tibia", "metatarsus", "paw")
+
+# Rest offsets of each joint from its parent, size 1 (metres).
+_AXIAL: tuple[tuple[str, str | None, tuple[float, float, float]], ...] = (
+    ("root", None, (0.0, 0.0, 0.0)),
+    ("spine_mid", "root", (0.0, 0.0, 0.46)),
+    ("spine_front", "spine_mid", (0.13, 0.0, 0.0)),
+    ("chest", "spine_front", (0.13, 0.0, 0.01)),
+    ("neck1", "chest", (0.09, 0.0, 0.03)),
+    ("neck2", "neck1", (0.08, 0.0, 0.08)),
+    ("head", "neck2", (0.05, 0.0, 0.06)),
+    ("spine_rear", "spine_mid", (-0.13, 0.0, 0.0)),
+    ("pelvis", "spine_rear", (-0.13, 0.0, 0.0)),
+    ("tail1", "pelvis", (-0.07, 0.0, 0.02)),
+    ("tail2", "tail1", (-0.08, 0.0, 0.0)),
+    ("tail3", "tail2", (-0.08, 0.0, 0.0)),
+    ("tail4", "tail3", (-0.08, 0.0, 0.0)),
+)
+
+#: Limb segment lengths at size 1, metres (Labrador retriever).
+FORE_LENGTHS = {"scapula": 0.08, "humerus": 0.15, "radius": 0.18, "metacarpus": 0.07}
+HIND_LENGTHS = {"femur": 0.16, "tibia": 0.18, "metatarsus": 0.11}
+
+# Where each limb attaches to its girdle, size 1: scapula top beside the chest
+# (forward and down of the withers), hip joint below and behind the pelvis.
+_SCAPULA_ATTACH = (0.02, 0.065, -0.03)
+_HIP_ATTACH = (-0.02, 0.07, -0.06)
+
+
+@dataclass(frozen=True, eq=False)
+class Skeleton:
+    """A joint hierarchy with its rest pose.
+
+    Parameters
+    ----------
+    names : tuple of str, length J
+    parents : array of int, shape (J,)
+        Parent index, -1 for the root; parents come before children.
+    offsets : array, shape (J, 3)
+        Rest translation of each joint in its parent's frame, metres.
+    size : float
+        Scale relative to the Labrador-sized default.
+    """
+
+    names: tuple[str, ...]
+    parents: NDArray[np.intp]
+    offsets: NDArray[np.float64]
+    size: float = 1.0
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        """Index of a joint by name."""
+        return self.names.index(name)
+
+    @cached_property
+    def rest_positions(self) -> NDArray[np.float64]:
+        """World joint positions in the rest pose, shape (J, 3), metres."""
+        p = np.zeros((len(self), 3))
+        for j, parent in enumerate(self.parents):
+            if parent >= 0:
+                p[j] = p[parent] + self.offsets[j]
+        return p
+
+    @cached_property
+    def paw_indices(self) -> NDArray[np.intp]:
+        """Joint indices of the four paws in :data:`LEGS` order."""
+        return np.array([self.index(f"{leg}_paw") for leg in LEGS])
+
+    def leg_joint(self, leg: str, bone: str) -> int:
+        """Index of ``{leg}_{bone}``, e.g. ``leg_joint("LF", "radius")``."""
+        return self.index(f"{leg}_{bone}")
+
+    @property
+    def fore_lengths(self) -> dict[str, float]:
+        """Fore limb segment lengths at this size, metres."""
+        return {k: v * self.size for k, v in FORE_LENGTHS.items()}
+
+    @property
+    def hind_lengths(self) -> dict[str, float]:
+        """Hind limb segment lengths at this size, metres."""
+        return {k: v * self.size for k, v in HIND_LENGTHS.items()}
+
+
+def dog_skeleton(size: float = 1.0) -> Skeleton:
+    """The dog skeleton, scaled uniformly by ``size`` (1 = Labrador, withers 0.57 m)."""
+    if not (np.isfinite(size) and size > 0):
+        from quadwalk.errors import InputError
+
+        raise InputError(f"size must be a positive number, got {size}")
+    names: list[str] = []
+    parents: list[int] = []
+    offsets: list[tuple[float, float, float]] = []
+    for name, parent, off in _AXIAL:
+        names.append(name)
+        parents.append(-1 if parent is None else names.index(parent))
+        offsets.append(off)
+    for leg in LEGS:
+        side = 1.0 if leg[0] == "L" else -1.0
+        fore = leg[1] == "F"
+        bones = FORE_BONES if fore else HIND_BONES
+        lengths = FORE_LENGTHS if fore else HIND_LENGTHS
+        attach = _SCAPULA_ATTACH if fore else _HIP_ATTACH
+        parent = names.index("chest" if fore else "pelvis")
+        for k, bone in enumerate(bones):
+            names.append(f"{leg}_{bone}")
+            parents.append(parent)
+            if k == 0:
+                offsets.append((attach[0], side * attach[1], attach[2]))
+            else:
+                offsets.append((0.0, 0.0, -lengths[bones[k - 1]]))
+            parent = len(names) - 1
+    return Skeleton(
+        names=tuple(names),
+        parents=np.array(parents),
+        offsets=np.array(offsets) * size,
+        size=float(size),
+    )
