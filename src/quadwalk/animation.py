@@ -108,7 +108,7 @@ class Animation:
         """World joint positions, shape (F, J, 3), metres (forward kinematics)."""
         W = self.world_matrices
         off = self.skeleton.offsets
-        P = np.empty(W.shape[:2] + (3,))
+        P = np.empty((*W.shape[:2], 3))
         for j, p in enumerate(self.skeleton.parents):
             P[:, j] = self.root_position if p < 0 else P[:, p] + W[:, p] @ off[j]
         return P
@@ -156,10 +156,28 @@ def save_animation(anim: Animation, file: str | FilePath) -> None:
         np.savez_compressed(f, **animation_arrays(anim))
 
 
-_REQUIRED = ("time", "fps", "s", "curvature", "lean", "speed", "phase", "segment",
-             "segment_labels", "joint_names", "joint_parents", "joint_offsets", "root_position",
-             "joint_rotation", "foot_position", "contact", "duty_factor", "phase_offsets",
-             "gait", "size")
+_REQUIRED = (
+    "time",
+    "fps",
+    "s",
+    "curvature",
+    "lean",
+    "speed",
+    "phase",
+    "segment",
+    "segment_labels",
+    "joint_names",
+    "joint_parents",
+    "joint_offsets",
+    "root_position",
+    "joint_rotation",
+    "foot_position",
+    "contact",
+    "duty_factor",
+    "phase_offsets",
+    "gait",
+    "size",
+)
 
 
 def load_animation(file: str | FilePath) -> Animation:

@@ -29,7 +29,7 @@ def matrices_from_quaternions(Q: ArrayLike) -> NDArray[np.float64]:
     xx, yy, zz = x * x * n, y * y * n, z * z * n
     xy, xz, yz = x * y * n, x * z * n, y * z * n
     wx, wy, wz = w * x * n, w * y * n, w * z * n
-    R = np.empty(Q.shape[:-1] + (3, 3))
+    R = np.empty((*Q.shape[:-1], 3, 3))
     R[..., 0, 0] = 1.0 - yy - zz
     R[..., 0, 1] = xy - wz
     R[..., 0, 2] = xz + wy
@@ -57,18 +57,48 @@ def quaternions_from_matrices(R: ArrayLike) -> NDArray[np.float64]:
     m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
     # Each of the four candidate formulas is well conditioned where its
     # diagonal combination is largest (Shepperd's method).
-    t = np.stack([1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22,
-                  1 + m00 + m11 + m22], axis=-1)
+    t = np.stack(
+        [1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22, 1 + m00 + m11 + m22],
+        axis=-1,
+    )
     k = np.argmax(t, axis=-1)
-    q = np.empty(R.shape[:-2] + (4, 4))
-    q[..., 0, :] = np.stack([t[..., 0], R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0],
-                             R[..., 2, 1] - R[..., 1, 2]], axis=-1)
-    q[..., 1, :] = np.stack([R[..., 0, 1] + R[..., 1, 0], t[..., 1], R[..., 1, 2] + R[..., 2, 1],
-                             R[..., 0, 2] - R[..., 2, 0]], axis=-1)
-    q[..., 2, :] = np.stack([R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1], t[..., 2],
-                             R[..., 1, 0] - R[..., 0, 1]], axis=-1)
-    q[..., 3, :] = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
-                             R[..., 1, 0] - R[..., 0, 1], t[..., 3]], axis=-1)
+    q = np.empty((*R.shape[:-2], 4, 4))
+    q[..., 0, :] = np.stack(
+        [
+            t[..., 0],
+            R[..., 0, 1] + R[..., 1, 0],
+            R[..., 0, 2] + R[..., 2, 0],
+            R[..., 2, 1] - R[..., 1, 2],
+        ],
+        axis=-1,
+    )
+    q[..., 1, :] = np.stack(
+        [
+            R[..., 0, 1] + R[..., 1, 0],
+            t[..., 1],
+            R[..., 1, 2] + R[..., 2, 1],
+            R[..., 0, 2] - R[..., 2, 0],
+        ],
+        axis=-1,
+    )
+    q[..., 2, :] = np.stack(
+        [
+            R[..., 0, 2] + R[..., 2, 0],
+            R[..., 1, 2] + R[..., 2, 1],
+            t[..., 2],
+            R[..., 1, 0] - R[..., 0, 1],
+        ],
+        axis=-1,
+    )
+    q[..., 3, :] = np.stack(
+        [
+            R[..., 2, 1] - R[..., 1, 2],
+            R[..., 0, 2] - R[..., 2, 0],
+            R[..., 1, 0] - R[..., 0, 1],
+            t[..., 3],
+        ],
+        axis=-1,
+    )
     Q = np.take_along_axis(q, k[..., None, None], axis=-2)[..., 0, :]
     Q /= np.linalg.norm(Q, axis=-1, keepdims=True)
     return np.where(Q[..., 3:4] < 0, -Q, Q)
@@ -95,7 +125,7 @@ def matrices_from_axis_angles(axis: ArrayLike, angle: ArrayLike) -> NDArray[np.f
     c, s = np.cos(th), np.sin(th)
     C = 1.0 - c
     x, y, z = a[..., 0], a[..., 1], a[..., 2]
-    R = np.empty(th.shape + (3, 3))
+    R = np.empty((*th.shape, 3, 3))
     R[..., 0, 0] = c + x * x * C
     R[..., 0, 1] = x * y * C - z * s
     R[..., 0, 2] = x * z * C + y * s
