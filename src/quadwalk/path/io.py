@@ -33,14 +33,17 @@ _SENSES = {"cw": CW, "ccw": CCW}
 def _number(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InputError(f"{where} must be a number, got {json.dumps(value)}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # a JSON integer literal beyond the float range
+        raise InputError(f"{where} must be a finite number, got an integer beyond 1e308") from None
     if not math.isfinite(v):
         raise InputError(f"{where} must be a finite number, got {value}")
     return v
 
 
 def _sense(value: Any, where: str) -> int:
-    if value not in _SENSES:
+    if not isinstance(value, str) or value not in _SENSES:  # lists and objects are unhashable
         raise InputError(f"{where} must be 'cw' or 'ccw', got {json.dumps(value)}")
     return _SENSES[value]
 
@@ -159,6 +162,10 @@ def parse_path_graph(text: str) -> PathGraph:
         data = json.loads(text)
     except json.JSONDecodeError as e:
         raise InputError(f"malformed JSON at line {e.lineno}, column {e.colno}: {e.msg}") from None
+    except RecursionError:
+        raise InputError("malformed JSON: nested too deeply") from None
+    except ValueError as e:  # an integer literal longer than Python converts
+        raise InputError(f"malformed JSON: {e}") from None
     return path_graph_from_dict(data)
 
 
