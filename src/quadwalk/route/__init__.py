@@ -1,0 +1,39 @@
+"""Route stage: automatic paths, all returned as ordinary path graphs.
+
+It owns path *generation* (the paper's open problem, §5): the shortest forward
+path with a minimum turning radius from one pose to another (the six Dubins
+words, vectorised over many pose pairs), routes through waypoints with free
+headings (dynamic programming over discretised headings, refined locally) or
+with rounded polyline corners, and shortest routes around circular and polygonal
+obstacles through the graph of their common tangents. Every result is a
+:class:`~quadwalk.path.PathGraph` of directed circles joined by common tangents,
+so :func:`~quadwalk.path.build_path` and everything downstream work on it
+unchanged.
+"""
+
+from quadwalk.route.chain import Turn, chain_to_graph
+from quadwalk.route.dubins import (
+    WORDS,
+    DubinsPaths,
+    dubins_path_graph,
+    dubins_turns,
+    dubins_words,
+    shortest_dubins,
+)
+
+__all__ = [
+    "WORDS",
+    "DubinsPaths",
+    "Obstacles",
+    "Turn",
+    "chain_to_graph",
+    "corner_route",
+    "dubins_path_graph",
+    "dubins_turns",
+    "dubins_words",
+    "load_obstacles",
+    "obstacles_from_json",
+    "route_around_obstacles",
+    "shortest_dubins",
+    "waypoint_route",
+]

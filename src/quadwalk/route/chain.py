@@ -1,0 +1,134 @@
+"""A route as a chain of turns on directed circles, turned into a path graph.
+
+Every route this package generates is a sequence of arcs on directed circles
+joined by their common tangents, starting at a pose on the first circle and
+ending at a pose on the last. A :class:`Turn` is one arc: its circle and how
+far it sweeps. :func:`chain_to_graph` makes the :class:`PathGraph` of a chain,
+merging consecutive turns on the same circle (a waypoint in the middle of an
+arc) and keeping the graph representable: a path graph sweeps each arc by less
+than a full turn and needs at least two circles.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadwalk.path.geometry import directed_tangents
+from quadwalk.path.graph import Circle, PathGraph
+
+TWO_PI = 2.0 * math.pi
+#: Sweeps within this of a full turn cannot be one path graph arc.
+FULL_TURN_ATOL = 1e-9
+#: Circles whose centres are closer than this times their radius are one circle.
+SAME_CIRCLE_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Turn:
+    """One arc of a route.
+
+    Parameters
+    ----------
+    center : tuple of float, shape (2,)
+        Metres.
+    radius : float
+        Metres, > 0.
+    sense : int
+        +1 counter-clockwise (left), -1 clockwise (right).
+    sweep : float
+        Radians turned along the circle, in ``[0, 2 pi)``.
+    """
+
+    center: tuple[float, float]
+    radius: float
+    sense: int
+    sweep: float
+
+    def same_circle(self, other: Turn) -> bool:
+        """Whether both turns lie on the same directed circle."""
+        return (
+            self.sense == other.sense
+            and abs(self.radius - other.radius) <= SAME_CIRCLE_RTOL * self.radius
+            and math.dist(self.center, other.center) <= SAME_CIRCLE_RTOL * self.radius
+        )
+
+
+def _touching(center: Sequence[float], radius: float, sense: int, angle: float) -> Circle:
+    """The circle of equal radius and opposite sense touching at ``angle``."""
+    c = (
+        center[0] + 2.0 * radius * math.cos(angle),
+        center[1] + 2.0 * radius * math.sin(angle),
+    )
+    return Circle(c, radius, -sense)
+
+
+def _entry_angle(prev: Circle, cur: Circle) -> float:
+    _, p_b, _, _ = directed_tangents(
+        prev.center, prev.radius, prev.sense, cur.center, cur.radius, cur.sense
+    )
+    return math.atan2(p_b[1] - cur.center[1], p_b[0] - cur.center[0])
+
+
+def chain_to_graph(turns: Sequence[Turn], start_angle: float, end_angle: float) -> PathGraph:
+    """The open path graph walking a chain of turns.
+
+    Parameters
+    ----------
+    turns : sequence of Turn
+        In travel order; consecutive turns on different circles are joined by
+        their directed common tangent.
+    start_angle : float
+        Where the route starts on the first circle, radians ccw from +x.
+    end_angle : float
+        Where it ends on the last circle, radians.
+
+    Returns
+    -------
+    graph : PathGraph
+        Consecutive turns on one circle become one circle whose sweeps add; if
+        they add up to a full turn or more, an opposite circle touching at the
+        junction splits the arc (a zero-length arc, zero-length tangents). A
+        chain on a single circle gets an opposite circle touching at the end.
+    """
+    circles: list[Circle] = []
+    sweeps: list[float] = []
+    entry = start_angle
+    for turn in turns:
+        circle = Circle((float(turn.center[0]), float(turn.center[1])), turn.radius, turn.sense)
+        if circles and turns_match(circles[-1], circle):
+            total = sweeps[-1] + turn.sweep
+            if total < TWO_PI - FULL_TURN_ATOL:
+                sweeps[-1] = total
+                continue
+            last = circles[-1]
+            junction = entry + last.sense * sweeps[-1]
+            circles.append(_touching(last.center, last.radius, last.sense, junction))
+            sweeps.append(0.0)
+            circles.append(last)
+            sweeps.append(turn.sweep)
+            entry = junction
+            continue
+        if circles:
+            entry = _entry_angle(circles[-1], circle)
+        circles.append(circle)
+        sweeps.append(turn.sweep)
+    if len(circles) == 1:
+        last = circles[0]
+        circles.append(_touching(last.center, last.radius, last.sense, end_angle))
+        end_angle = end_angle + math.pi
+    return PathGraph(tuple(circles), False, float(start_angle), float(end_angle))
+
+
+def turns_match(a: Circle, b: Circle) -> bool:
+    """Whether two path graph circles are the same directed circle."""
+    ta = Turn(a.center, a.radius, a.sense, 0.0)
+    return ta.same_circle(Turn(b.center, b.radius, b.sense, 0.0))
+
+
+def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
+    """Wrap radians to ``[-pi, pi)``."""
+    return (np.asarray(a) + math.pi) % TWO_PI - math.pi
