@@ -28,6 +28,11 @@ TANGENT_KINDS = ("external", "internal")
 # to rounding: a zero-length arc, not a full loop (sweeps live in [0, 2 pi)).
 _FULL_TURN_ATOL = 1e-9
 
+#: Bounds on coordinates and radii, metres. Far beyond any walk, and far
+#: inside the range where the tangent formula's squares overflow or 1/r does.
+MAX_EXTENT = 1e9
+MIN_RADIUS = 1e-9
+
 
 @dataclass(frozen=True)
 class Circle:
@@ -79,6 +84,16 @@ class PathGraph:
                 raise InputError(f"C{i}: radius must be a finite number, got {c.radius}")
             if c.radius <= 0:
                 raise InputError(f"C{i}: radius must be > 0, got {c.radius:g}")
+            if not MIN_RADIUS <= c.radius <= MAX_EXTENT:
+                raise InputError(
+                    f"C{i}: radius must be between {MIN_RADIUS:g} and {MAX_EXTENT:g} m, "
+                    f"got {c.radius:g}"
+                )
+            if max(abs(v) for v in c.center) > MAX_EXTENT:
+                raise InputError(
+                    f"C{i}: center must lie within {MAX_EXTENT:g} m of the origin in x and y, "
+                    f"got {list(c.center)}"
+                )
             if c.sense not in (CW, CCW):
                 raise InputError(f"C{i}: sense must be +1 (ccw) or -1 (cw), got {c.sense}")
         if self.closed and (self.start_angle is not None or self.end_angle is not None):
@@ -114,6 +129,8 @@ class PathGraph:
             Sense of C1; clockwise by default, as the paper numbers circles.
         """
         n = len(centers)
+        if n < 2:
+            raise InputError(f"a path graph needs at least two circles, got {n}")
         if len(radii) != n:
             raise InputError(f"got {n} centres but {len(radii)} radii")
         senses = senses_from_tangents(first_sense, tangents, n, closed)
