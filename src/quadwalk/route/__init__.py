@@ -20,6 +20,13 @@ from quadwalk.route.dubins import (
     dubins_words,
     shortest_dubins,
 )
+from quadwalk.route.obstacles import (
+    Obstacles,
+    load_obstacles,
+    obstacles_from_json,
+    route_around_obstacles,
+)
+from quadwalk.route.waypoints import corner_route, waypoint_route
 
 __all__ = [
     "WORDS",
