@@ -154,6 +154,45 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_route(args: argparse.Namespace) -> int:
+    from quadwalk.path import save_path_graph
+    from quadwalk.route.obstacles import load_obstacles
+    from quadwalk.route.plan import parse_point, plan_route
+
+    need_heading = None if args.corners else True
+    start = parse_point(args.start, "--start", heading=need_heading)
+    goal = parse_point(args.goal, "--goal", heading=need_heading)
+    via = [parse_point(v, f"--via #{i}", heading=False) for i, v in enumerate(args.via, 1)]
+    for name in ("half_width", "clearance"):
+        v = getattr(args, name)
+        if not (np.isfinite(v) and v >= 0):
+            raise InputError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
+    obstacles = load_obstacles(args.obstacles) if args.obstacles else None
+    plan = plan_route(
+        start,
+        goal,
+        args.min_radius,
+        via=via,
+        corners=args.corners,
+        obstacles=obstacles,
+        margin=args.half_width + args.clearance,
+        n_headings=args.headings,
+    )
+    path = build_path(plan.graph)
+    if args.out:
+        save_path_graph(plan.graph, args.out)
+    if args.plot:
+        from quadwalk.route.plot import save_route_plot
+
+        save_route_plot(plan, args.plot, obstacles)
+    print(f"route ({plan.mode}): {plan.detail}; length {plan.length:.6f} m")
+    print(path_summary(plan.graph, path))
+    for f in (args.out, args.plot):
+        if f:
+            print(f"wrote {f}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="quadwalk", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -174,6 +213,37 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--samples", type=FilePath, metavar="OUT.csv", help="write samples as CSV")
     q.add_argument("--step", type=float, default=0.01, help="sample spacing, metres")
     q.set_defaults(func=cmd_path)
+
+    r = sub.add_parser(
+        "route",
+        help="generate a path graph: pose to pose, through waypoints, around obstacles",
+    )
+    r.add_argument("--start", required=True, metavar="X,Y,HEADING_DEG", help="start pose")
+    r.add_argument("--goal", required=True, metavar="X,Y,HEADING_DEG", help="goal pose")
+    r.add_argument(
+        "--min-radius", required=True, type=float, metavar="R", help="turning radius, metres"
+    )
+    r.add_argument(
+        "--via", action="append", default=[], metavar="X,Y", help="waypoint (repeatable)"
+    )
+    r.add_argument(
+        "--corners",
+        action="store_true",
+        help="keep the polyline start-via-goal and round each corner with radius R",
+    )
+    r.add_argument("--obstacles", type=FilePath, metavar="FILE", help="obstacle JSON")
+    r.add_argument(
+        "--half-width", type=float, default=0.15, help="dog half-width, metres (default 0.15)"
+    )
+    r.add_argument(
+        "--clearance", type=float, default=0.05, help="extra clearance, metres (default 0.05)"
+    )
+    r.add_argument(
+        "--headings", type=int, default=72, help="heading grid per waypoint (default 72: 5°)"
+    )
+    r.add_argument("-o", "--out", type=FilePath, metavar="OUT.json", help="write the path graph")
+    r.add_argument("--plot", type=FilePath, metavar="OUT.png", help="draw the route")
+    r.set_defaults(func=cmd_route)
     return p
 
 

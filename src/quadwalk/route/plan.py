@@ -1,0 +1,147 @@
+"""One entry point for the three kinds of route, and parsing of the user's
+``x,y[,heading_deg]`` text (degrees at this edge, radians inside)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from quadwalk.errors import InputError
+from quadwalk.path.graph import PathGraph, build_path
+from quadwalk.route.dubins import WORDS, dubins_path_graph, shortest_dubins
+from quadwalk.route.obstacles import Obstacles, route_around_obstacles
+from quadwalk.route.waypoints import corner_route, waypoint_route
+
+
+def parse_point(text: str, name: str, *, heading: bool | None) -> tuple[float, ...]:
+    """Parse ``"x,y"`` or ``"x,y,heading_deg"``.
+
+    Parameters
+    ----------
+    text : str
+    name : str
+        Option name for messages, e.g. ``"--start"``.
+    heading : bool or None
+        True: the heading is required; False: not allowed; None: optional.
+
+    Returns
+    -------
+    values : tuple of float
+        ``(x, y)`` metres, or ``(x, y, heading)`` with heading in radians.
+    """
+    want = {True: "x,y,heading_deg", False: "x,y", None: "x,y or x,y,heading_deg"}[heading]
+    parts = [p.strip() for p in text.split(",")]
+    allowed = {True: (3,), False: (2,), None: (2, 3)}[heading]
+    if len(parts) not in allowed:
+        raise InputError(f"{name}: expected {want}, got {text!r}")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise InputError(f"{name}: expected numbers {want}, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise InputError(f"{name}: numbers must be finite, got {text!r}")
+    if len(values) == 3:
+        values[2] = math.radians(values[2])
+    return tuple(values)
+
+
+@dataclass(frozen=True)
+class RoutePlan:
+    """A generated route and what it was made from.
+
+    Attributes
+    ----------
+    graph : PathGraph
+    length : float
+        Metres, from the solver (the built path has the same length).
+    mode : str
+        ``"dubins"``, ``"waypoints"``, ``"corners"`` or ``"obstacles"``.
+    detail : str
+        One line for people (Dubins word, headings chosen, ...).
+    via : array, shape (m, 2)
+    inflated : tuple of arrays
+        Inflated obstacle centres (n, 2) and radii (n,), empty without obstacles.
+    """
+
+    graph: PathGraph
+    length: float
+    mode: str
+    detail: str
+    via: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 2)))
+    inflated: tuple[NDArray[np.float64], NDArray[np.float64]] = field(
+        default_factory=lambda: (np.zeros((0, 2)), np.zeros(0))
+    )
+
+
+def plan_route(
+    start: Sequence[float],
+    goal: Sequence[float],
+    radius: float,
+    *,
+    via: Sequence[Sequence[float]] = (),
+    corners: bool = False,
+    obstacles: Obstacles | None = None,
+    margin: float = 0.0,
+    n_headings: int = 72,
+) -> RoutePlan:
+    """Generate a route: pose to pose, through waypoints, or around obstacles.
+
+    Parameters
+    ----------
+    start, goal : sequence of float, length 3 (length 2 allowed with ``corners``)
+        ``x, y`` metres, heading radians.
+    radius : float
+        Minimum turning radius, metres.
+    via : array-like, shape (m, 2)
+        Waypoints, metres.
+    corners : bool
+        Keep the polyline start-via-goal and round its corners.
+    obstacles : Obstacles or None
+    margin : float
+        Dog half-width plus clearance, metres (obstacles only).
+    n_headings : int
+        Heading grid of the waypoint dynamic programme.
+    """
+    if not (math.isfinite(radius) and radius > 0):
+        raise InputError(f"--min-radius must be a finite number > 0, got {radius:g}")
+    V = np.asarray(via, float).reshape(-1, 2)
+    if n_headings < 4:
+        raise InputError(f"--headings must be at least 4, got {n_headings}")
+    if obstacles is not None and (len(V) or corners):
+        raise InputError("--obstacles cannot be combined with --via or --corners (yet)")
+    if corners:
+        h0 = start[2] if len(start) == 3 else None
+        h1 = goal[2] if len(goal) == 3 else None
+        graph = corner_route(np.vstack([start[:2], V, goal[:2]]), radius, h0, h1)
+        n = len(graph.circles) - 2
+        length = build_path(graph).total_length
+        return RoutePlan(graph, length, "corners", f"{n} rounded corners of radius {radius:g} m", V)
+    for name, pose in (("--start", start), ("--goal", goal)):
+        if len(pose) != 3:
+            raise InputError(f"{name}: a heading is needed (x,y,heading_deg) unless --corners")
+    if obstacles is not None:
+        r = route_around_obstacles(start, goal, radius, obstacles, margin=margin)
+        n = len(r.graph.circles) - 2
+        return RoutePlan(
+            r.graph,
+            r.length,
+            "obstacles",
+            f"around {len(r.radii)} inflated circles, along {n} of them",
+            V,
+            (r.centers, r.radii),
+        )
+    if len(V):
+        graph, length, headings = waypoint_route(start, goal, V, radius, n_headings=n_headings)
+        hd = ", ".join(f"{math.degrees(h) % 360:.2f}" for h in headings[1:-1])
+        return RoutePlan(graph, length, "waypoints", f"headings at waypoints (deg): {hd}", V)
+    if math.dist(start[:2], goal[:2]) == 0 and (start[2] - goal[2]) % (2 * math.pi) == 0:
+        raise InputError("--start and --goal are the same pose: nothing to route")
+    sol = shortest_dubins(start, goal, radius)
+    graph = dubins_path_graph(start, goal, radius)
+    word = WORDS[int(sol.word)]
+    segs = ", ".join(f"{v:.3f}" for v in sol.segments)
+    return RoutePlan(graph, float(sol.length), "dubins", f"Dubins {word} ({segs} m)", V)

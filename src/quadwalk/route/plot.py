@@ -1,0 +1,70 @@
+"""Figure of a generated route over its obstacles and waypoints."""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from quadwalk.path.graph import build_path
+from quadwalk.route.obstacles import Obstacles
+from quadwalk.route.plan import RoutePlan
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+OBSTACLE_COLOR = "#8a8f99"
+INFLATED_COLOR = "#d0783a"
+WAYPOINT_COLOR = "#b3261e"
+
+
+def plot_route(plan: RoutePlan, obstacles: Obstacles | None = None, ax: Axes | None = None) -> Axes:
+    """Draw a route: the path graph (Fig. 3 style), obstacles filled grey with
+    their inflated clearance circles dashed, and waypoints as red crosses."""
+    from quadwalk.render.plots import _new_figure, plot_path_graph
+
+    if ax is None:
+        _, ax = _new_figure()
+    path = build_path(plan.graph)
+    theta = np.linspace(0.0, 2 * np.pi, 181)
+    ring = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    if obstacles is not None:
+        for c, r in zip(obstacles.centers, obstacles.radii, strict=True):
+            xy = c + r * ring
+            ax.fill(xy[:, 0], xy[:, 1], color=OBSTACLE_COLOR, alpha=0.55, lw=0, zorder=0.5)
+        for P in obstacles.polygons:
+            ax.fill(P[:, 0], P[:, 1], color=OBSTACLE_COLOR, alpha=0.55, lw=0, zorder=0.5)
+    centers, radii = plan.inflated
+    for c, r in zip(centers, radii, strict=True):
+        xy = c + r * ring
+        ax.plot(xy[:, 0], xy[:, 1], color=INFLATED_COLOR, lw=0.6, ls=":", zorder=0.6)
+    plot_path_graph(plan.graph, path, ax)
+    if plan.mode == "corners":
+        line = np.vstack([path.start[0], plan.via, path.end[-1]])
+        ax.plot(*line.T, color=WAYPOINT_COLOR, lw=0.8, ls="--", alpha=0.6, zorder=2.5)
+    if len(plan.via):
+        ax.plot(*plan.via.T, "x", color=WAYPOINT_COLOR, ms=9, mew=2.2, zorder=6, label="waypoints")
+        for i, v in enumerate(plan.via, 1):
+            ax.annotate(
+                f"W{i}",
+                v,
+                xytext=(6, 6),
+                textcoords="offset points",
+                color=WAYPOINT_COLOR,
+                fontsize=9,
+                zorder=6,
+            )
+    ax.set_title(f"Route ({plan.mode}): {plan.detail}\nlength {plan.length:.3f} m", fontsize=10)
+    ax.relim()
+    ax.autoscale_view()
+    return ax
+
+
+def save_route_plot(plan: RoutePlan, out: str | FilePath, obstacles: Obstacles | None) -> None:
+    """Draw :func:`plot_route` into a new figure and save it atomically."""
+    from quadwalk.render.plots import _new_figure, save_figure
+
+    fig, ax = _new_figure()
+    plot_route(plan, obstacles, ax)
+    save_figure(fig, out)
