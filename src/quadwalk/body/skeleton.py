@@ -7,13 +7,16 @@ that starts at it, so ``LF_radius`` sits at the left fore elbow and
 ``LF_paw`` at the left fore foot's ground contact point.
 
 Proportions are those of a Labrador retriever (withers about 0.57 m): limb
-segment lengths scapula 0.08, humerus 0.15, radius/ulna 0.18, metacarpus
-0.07 m; femur 0.16, tibia 0.18, metatarsus 0.11 m, as measured for medium
-retriever-type dogs (Fischer & Lilje, *Dogs in Motion*, VDH 2011, limb
-segment proportions of Labrador retrievers; issue #3 of this project). Trunk
-and neck dimensions are estimated from the same breed's conformation:
-shoulder–hip distance 0.52 m, hip joint 0.40 m and shoulder joint about 0.38 m
-above the ground when standing.
+segment lengths humerus 0.15, radius/ulna 0.18, metacarpus 0.07 m; femur
+0.16, tibia 0.18, metatarsus 0.11 m, the values this project's issue #3 takes
+from published limb measurements of medium retriever-type dogs (see Fischer &
+Lilje, *Dogs in Motion*, VDH 2011). The scapula is 0.15 m, not the 0.08 m
+listed there: with 0.08 m the withers could not stand higher than about
+0.48 m over these leg bones, and a Labrador's scapula, dorsal border to
+glenoid, measures about 0.15-0.17 m. Trunk and neck dimensions are estimated
+from the breed's conformation: shoulder-hip distance 0.52 m, scapula tops
+0.44 m (the spinous processes and muscle of the withers rise above them) and
+hip joints 0.37 m above the ground when standing.
 
 Joints (stable order, parent first)::
 
@@ -40,7 +43,7 @@ HIND_BONES = ("femur", "tibia", "metatarsus", "paw")
 # Rest offsets of each joint from its parent, size 1 (metres).
 _AXIAL: tuple[tuple[str, str | None, tuple[float, float, float]], ...] = (
     ("root", None, (0.0, 0.0, 0.0)),
-    ("spine_mid", "root", (0.0, 0.0, 0.46)),
+    ("spine_mid", "root", (0.0, 0.0, 0.44)),
     ("spine_front", "spine_mid", (0.13, 0.0, 0.0)),
     ("chest", "spine_front", (0.13, 0.0, 0.01)),
     ("neck1", "chest", (0.09, 0.0, 0.03)),
@@ -55,13 +58,13 @@ _AXIAL: tuple[tuple[str, str | None, tuple[float, float, float]], ...] = (
 )
 
 #: Limb segment lengths at size 1, metres (Labrador retriever).
-FORE_LENGTHS = {"scapula": 0.08, "humerus": 0.15, "radius": 0.18, "metacarpus": 0.07}
+FORE_LENGTHS = {"scapula": 0.15, "humerus": 0.15, "radius": 0.18, "metacarpus": 0.07}
 HIND_LENGTHS = {"femur": 0.16, "tibia": 0.18, "metatarsus": 0.11}
 
 # Where each limb attaches to its girdle, size 1: scapula top beside the chest
 # (forward and down of the withers), hip joint below and behind the pelvis.
-_SCAPULA_ATTACH = (0.02, 0.065, -0.03)
-_HIP_ATTACH = (-0.02, 0.07, -0.06)
+_SCAPULA_ATTACH = (0.0, 0.065, -0.01)
+_HIP_ATTACH = (-0.02, 0.07, -0.07)
 
 
 @dataclass(frozen=True, eq=False)

@@ -175,3 +175,41 @@ def frames_from_direction_and_hinge(d: ArrayLike, hinge: ArrayLike) -> NDArray[n
     y /= np.linalg.norm(y, axis=-1, keepdims=True)
     x = np.cross(y, z)
     return np.stack([x, y, z], axis=-1)
+
+
+def quaternions_about_axis(axis: int, angle: ArrayLike) -> NDArray[np.float64]:
+    """Quaternions (x, y, z, w) of rotations about coordinate axis 0, 1 or 2.
+
+    Parameters
+    ----------
+    axis : {0, 1, 2}
+        x, y or z.
+    angle : array, shape (...)
+        Radians, right-handed.
+
+    Returns
+    -------
+    Q : array, shape (..., 4)
+    """
+    a = 0.5 * np.asarray(angle, dtype=float)
+    Q = np.zeros((*a.shape, 4))
+    Q[..., axis] = np.sin(a)
+    Q[..., 3] = np.cos(a)
+    return Q
+
+
+def concatenate_quaternions(Q1: ArrayLike, Q2: ArrayLike) -> NDArray[np.float64]:
+    """Hamilton products ``Q1 Q2`` (apply Q2 first, then Q1), shape (..., 4)."""
+    Q1 = np.asarray(Q1, dtype=float)
+    Q2 = np.asarray(Q2, dtype=float)
+    x1, y1, z1, w1 = np.moveaxis(Q1, -1, 0)
+    x2, y2, z2, w2 = np.moveaxis(Q2, -1, 0)
+    return np.stack(
+        [
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        ],
+        axis=-1,
+    )

@@ -165,13 +165,17 @@ class Path:
         t = s_loc - self.s0[seg]
         return seg, t, lap
 
-    def evaluate(self, s: ArrayLike) -> PathPoints:
+    def evaluate(self, s: ArrayLike, *, extend: bool = False) -> PathPoints:
         """Position, unwrapped heading, curvature and segment at arc lengths ``s``.
 
         Parameters
         ----------
         s : array-like, shape (...)
             Arc length, metres.
+        extend : bool
+            Open paths only: continue straight along the end tangents for
+            ``s < 0`` and ``s > total_length`` instead of clamping (the dog's
+            shoulders and feet reach past the ends of the path).
 
         Returns
         -------
@@ -179,7 +183,20 @@ class Path:
             Arrays of shape ``(...)`` (position ``(..., 2)``).
         """
         seg, t, lap = self.locate(s)
-        return self._at(seg, t, lap)
+        pts = self._at(seg, t, lap)
+        if extend and not self.closed:
+            s = np.asarray(s, dtype=float)
+            L = self.total_length
+            before = np.minimum(s, 0.0)
+            after = np.maximum(s - L, 0.0)
+            h0, h1 = self.heading0[0], self.heading1[-1]
+            u0 = np.array([np.cos(h0), np.sin(h0)])
+            u1 = np.array([np.cos(h1), np.sin(h1)])
+            pos = pts.position + before[..., None] * u0 + after[..., None] * u1
+            outside = (s < 0.0) | (s > L)
+            k = np.where(outside, 0.0, pts.curvature)
+            pts = PathPoints(pos, pts.heading, k, pts.segment)
+        return pts
 
     def _at(self, seg: NDArray[np.intp], t: NDArray, lap: NDArray | float = 0.0) -> PathPoints:
         Ax, Ay, Bx, By, rho = self._affine

@@ -1,0 +1,473 @@
+"""Path + gait + body -> Animation: the one place where the stages meet.
+
+:func:`walk` makes one dog walk a path graph; :func:`walk_many` makes a batch
+of dogs (different paths, speeds, gaits, sizes) in one call, planning each
+dog's timeline and footholds on its own path and then posing all frames of
+all dogs together in one pass of array work (torso, leg IK, rotations).
+
+Conventions: world x-y is the ground, z up, metres, seconds, radians. The
+root joint sits on the ground under the body centre, exactly on the path at
+arc length ``s`` (paper eq. 3: on an arc, ``MP = Rot(theta_k) R + CC``), its
+rotation is the heading followed by the lean (a roll about the ground line
+under the body, so the feet stay planted). Shoulders and pelvis ride the path
+ahead of and behind the centre, so the spine bends with the curve; the head
+aims at a point further ahead on the path, so it turns first.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from quadwalk.animation import Animation
+from quadwalk.body.ik import MAX_EXTENSION, fore_leg_ik, hind_leg_ik
+from quadwalk.body.skeleton import LEGS, Skeleton, dog_skeleton
+from quadwalk.body.torso import LEAN_RAMP_TIME, bob, smooth_lean, wrap_angle
+from quadwalk.body.transforms import (
+    concatenate_quaternions as qmul,
+)
+from quadwalk.body.transforms import (
+    matrices_from_quaternions,
+)
+from quadwalk.body.transforms import (
+    quaternions_about_axis as qaxis,
+)
+from quadwalk.errors import InputError
+from quadwalk.gait.patterns import Gait, get_gait, stride_length
+from quadwalk.gait.schedule import (
+    FootSchedule,
+    Timeline,
+    foot_schedule,
+    make_timeline,
+    speed_profile,
+)
+from quadwalk.path.graph import PathGraph, build_path
+from quadwalk.path.io import path_graph_to_dict
+from quadwalk.path.segments import Path
+
+# Nominal footprints relative to the body centre, size 1, metres (LF RF LH RH):
+# fore paws under the shoulder joints, hind paws under the hips, a little
+# inside the joints as dogs walk with a narrow track.
+FOOTPRINT_X = np.array([0.29, 0.29, -0.28, -0.28])
+FOOTPRINT_Y = np.array([0.055, -0.055, 0.06, -0.06])
+HIP_HEIGHT = 0.37  # standing hip joint height, size 1, metres (for stride length)
+CLEARANCE = 0.06  # peak swing height, size 1, metres
+BOB = {"walk": 0.008, "trot": 0.014, "pace": 0.012}  # amplitude, size 1, metres
+HEAD_AIM = 0.9  # the head looks at the path this far ahead of itself, size 1, m
+NECK_SHARE = (0.35, 0.35, 0.30)  # how neck1, neck2, head split the head's turn
+TAIL_LAG = 0.12  # seconds of lag added per tail joint
+TAIL_PITCH = (0.55, -0.18, -0.18, -0.15)  # tail carriage, radians (+ raises)
+TAIL_WAG = (0.05, 0.08, 0.10, 0.12)  # wag amplitude per tail joint, radians
+
+# Arc-length offsets (size 1) at which each spine joint's bone takes its heading.
+_SPINE_AT = {"spine_front": 0.195, "chest": 0.305, "spine_rear": -0.195, "pelvis": -0.30}
+
+
+class ReachError(InputError):
+    """A foot target the leg cannot reach; the message names cause and limit."""
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """One dog's walk before posing: timeline, path samples, feet."""
+
+    path: Path
+    graph: PathGraph | None
+    gait: Gait
+    skeleton: Skeleton
+    timeline: Timeline
+    feet: FootSchedule
+    heading: NDArray[np.float64]  # (F,)
+    position: NDArray[np.float64]  # (F, 2)
+    curvature: NDArray[np.float64]  # (F,)
+    segment: NDArray[np.intp]  # (F,)
+    lean: NDArray[np.float64]  # (F,)
+    spine_yaw: NDArray[np.float64]  # (F, 4) spine_front, chest, spine_rear, pelvis
+    head_turn: NDArray[np.float64]  # (F,) aim yaw minus chest yaw
+    tail_yaw: NDArray[np.float64]  # (F, 4)
+
+
+def plan_walk(
+    path: Path,
+    *,
+    speed: Any = 1.0,
+    gait: str | Gait = "walk",
+    fps: float = 60.0,
+    laps: float = 1.0,
+    size: float = 1.0,
+    graph: PathGraph | None = None,
+) -> Plan:
+    """Timeline, footholds and path samples of one dog (no joint rotations yet)."""
+    g = get_gait(gait)
+    sk = dog_skeleton(size)
+    if not (np.isfinite(laps) and laps > 0):
+        raise InputError(f"laps must be a positive number, got {laps}")
+    if not path.closed and laps != 1:
+        raise InputError("laps apply to closed path graphs only")
+    distance = path.total_length * (laps if path.closed else 1.0)
+    if distance <= 0:
+        raise InputError("the path has zero length")
+    V = speed_profile(speed)
+    hip_h = HIP_HEIGHT * size
+    probe = np.asarray(V(np.linspace(0.0, distance, 257)), dtype=float)
+    if not np.all(np.isfinite(probe)) or np.any(probe <= 0):
+        raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
+    lam_max = float(stride_length(g, probe.max(), hip_h))
+    pad = 2.0 * lam_max + 1.5 * size
+    tl = make_timeline(distance, V, g, hip_h, fps, pad)
+    feet = foot_schedule(path, tl, g, FOOTPRINT_X * size, FOOTPRINT_Y * size, CLEARANCE * size)
+
+    pts = path.evaluate(tl.s, extend=True)
+    grid = path.evaluate(tl.s_grid, extend=True)
+    V_grid = np.asarray(V(np.clip(tl.s_grid, 0.0, distance)), dtype=float)
+    ds = tl.s_grid[1] - tl.s_grid[0]
+    lean_grid = smooth_lean(V_grid, grid.curvature, ds, LEAN_RAMP_TIME * float(np.mean(probe)))
+    lean = np.interp(tl.s, tl.s_grid, lean_grid)
+
+    names = list(_SPINE_AT)
+    at = np.array([_SPINE_AT[n] for n in names]) * size
+    spine_yaw = path.evaluate(tl.s[:, None] + at, extend=True).heading
+
+    rest = sk.rest_positions
+    x_head = rest[sk.index("head"), 0]
+    chest_yaw = spine_yaw[:, 1]
+    head_pts = path.evaluate(
+        tl.s[:, None] + np.array([x_head, x_head + HEAD_AIM * size]), extend=True
+    ).position
+    aim = head_pts[:, 1] - head_pts[:, 0]
+    head_turn = wrap_angle(np.arctan2(aim[:, 1], aim[:, 0]) - chest_yaw)
+
+    tails = [sk.index(f"tail{k}") for k in range(1, 5)]
+    x_tail = rest[tails, 0] - 0.04 * size
+    lag = tl.speed[:, None] * TAIL_LAG * np.arange(1, 5)
+    tail_yaw = path.evaluate(tl.s[:, None] + x_tail - lag, extend=True).heading
+
+    return Plan(
+        path,
+        graph,
+        g,
+        sk,
+        tl,
+        feet,
+        pts.heading,
+        pts.position,
+        pts.curvature,
+        pts.segment,
+        lean,
+        spine_yaw,
+        head_turn,
+        tail_yaw,
+    )
+
+
+def _f32(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    # Round to the stored precision first, so the leg IK works from exactly
+    # the girdle poses that forward kinematics of the saved file reproduces.
+    return q.astype(np.float32).astype(np.float64)
+
+
+def _pose(
+    plans: Sequence[Plan],
+) -> tuple[list[NDArray[np.float32]], list[NDArray[np.float64]]]:
+    """Joint rotations and leg reach ratios of every frame of every plan, in one batch.
+
+    Returns, per plan, local rotations (F, J, 4) float32 and each leg's reach
+    ratio (F, 4): the span of its two-link part over the links' length.
+    """
+    cat = np.concatenate
+    heading = cat([p.heading for p in plans])
+    lean = cat([p.lean for p in plans])
+    phase = cat([p.timeline.phase for p in plans])
+    spine = cat([p.spine_yaw for p in plans])
+    head = cat([p.head_turn for p in plans])
+    tail = cat([p.tail_yaw for p in plans])
+    size = cat([np.full(len(p.heading), p.skeleton.size) for p in plans])
+    target = cat([p.feet.position for p in plans])  # (N, 4, 3)
+    fold = cat([np.sin(np.pi * p.feet.swing) ** 2 for p in plans])  # (N, 4)
+    root_pos = cat([root_position(p) for p in plans])
+    sk = plans[0].skeleton
+    N, J = len(heading), len(sk)
+    idx = sk.index
+
+    Q = np.zeros((N, J, 4))
+    Q[..., 3] = 1.0
+    Q[:, idx("root")] = qmul(qaxis(2, heading), qaxis(0, -lean))
+    Q[:, idx("spine_front")] = qaxis(2, spine[:, 0] - heading)
+    Q[:, idx("chest")] = qaxis(2, spine[:, 1] - spine[:, 0])
+    Q[:, idx("spine_rear")] = qaxis(2, spine[:, 2] - heading)
+    Q[:, idx("pelvis")] = qaxis(2, spine[:, 3] - spine[:, 2])
+    nod = 0.03 * np.sin(4 * np.pi * phase)
+    Q[:, idx("neck1")] = qmul(qaxis(2, NECK_SHARE[0] * head), qaxis(1, nod))
+    Q[:, idx("neck2")] = qaxis(2, NECK_SHARE[1] * head)
+    Q[:, idx("head")] = qmul(qaxis(2, NECK_SHARE[2] * head), qaxis(1, -nod))
+    prev = spine[:, 3]
+    for k in range(4):
+        wag = TAIL_WAG[k] * np.sin(2 * np.pi * phase - 0.7 * k)
+        Q[:, idx(f"tail{k + 1}")] = qmul(qaxis(2, tail[:, k] - prev + wag), qaxis(1, TAIL_PITCH[k]))
+        prev = tail[:, k]
+    Q = _f32(Q)
+
+    # Girdle world frames by forward kinematics of the (rounded) spine.
+    R = matrices_from_quaternions(Q)
+    off = sk.offsets / sk.size  # size-1 offsets; scaled per frame below
+    s3 = size[:, None]
+    W_mid = R[:, idx("root")]  # spine_mid's local rotation is the identity
+    p_mid = root_pos + s3 * (W_mid @ off[idx("spine_mid")])
+    W_sf = W_mid @ R[:, idx("spine_front")]
+    p_sf = p_mid + s3 * (W_mid @ off[idx("spine_front")])
+    W_ch = W_sf @ R[:, idx("chest")]
+    p_ch = p_sf + s3 * (W_sf @ off[idx("chest")])
+    W_sr = W_mid @ R[:, idx("spine_rear")]
+    p_sr = p_mid + s3 * (W_mid @ off[idx("spine_rear")])
+    W_pe = W_sr @ R[:, idx("pelvis")]
+    p_pe = p_sr + s3 * (W_sr @ off[idx("pelvis")])
+    q_ch = qmul(qmul(Q[:, idx("root")], Q[:, idx("spine_front")]), Q[:, idx("chest")])
+    q_pe = qmul(qmul(Q[:, idx("root")], Q[:, idx("spine_rear")]), Q[:, idx("pelvis")])
+
+    ratio = np.empty((N, 4))
+    for li, leg in enumerate(LEGS):
+        fore = leg[1] == "F"
+        W, p, qg = (W_ch, p_ch, q_ch) if fore else (W_pe, p_pe, q_pe)
+        first = f"{leg}_scapula" if fore else f"{leg}_femur"
+        attach = p + s3 * (W @ off[idx(first)])
+        d = np.einsum("nji,nj->ni", W, target[:, li] - attach) / s3
+        sol = fore_leg_ik(d, fold[:, li]) if fore else hind_leg_ik(d)
+        ratio[:, li] = sol.extension
+        th = sol.theta
+        bones = (
+            ("scapula", "humerus", "radius", "metacarpus")
+            if fore
+            else ("femur", "tibia", "metatarsus")
+        )
+        Q[:, idx(f"{leg}_{bones[0]}")] = qmul(qaxis(0, sol.alpha), qaxis(1, -th[:, 0]))
+        for b in range(1, len(bones)):
+            Q[:, idx(f"{leg}_{bones[b]}")] = qaxis(1, -(th[:, b] - th[:, b - 1]))
+        # Keep the paw level with the girdle's heading, whatever the lean.
+        q_last = qmul(qmul(qg, qaxis(0, sol.alpha)), qaxis(1, -th[:, -1]))
+        yaw = np.arctan2(W[:, 1, 0], W[:, 0, 0])
+        q_last_inv = q_last * np.array([-1.0, -1.0, -1.0, 1.0])
+        Q[:, idx(f"{leg}_paw")] = qmul(q_last_inv, qaxis(2, yaw))
+
+    bounds = np.cumsum([0] + [len(p.heading) for p in plans])
+    Q32 = Q.astype(np.float32)
+    return (
+        [Q32[a:b] for a, b in itertools.pairwise(bounds)],
+        [ratio[a:b] for a, b in itertools.pairwise(bounds)],
+    )
+
+
+def root_position(plan: Plan) -> NDArray[np.float64]:
+    """World root position: on the path, raised by the bob, shape (F, 3)."""
+    amp = BOB.get(plan.gait.name, 0.01) * plan.skeleton.size
+    z = bob(plan.timeline.phase, amp)
+    return np.column_stack([plan.position, z])
+
+
+def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
+    """Raise :class:`ReachError` if any leg's reach ratio (F, 4) is beyond its limit.
+
+    The message names the segment, its radius, the speed and the limit that
+    is broken (the dog's minimum turning radius or its fastest speed).
+    """
+    bad = ratio > MAX_EXTENSION
+    if not bad.any():
+        return
+    f, leg = np.unravel_index(np.argmax(ratio), ratio.shape)
+    V = float(plan.timeline.speed[f])
+    size = plan.skeleton.size
+    need = f"the {LEGS[leg]} leg would need {ratio[f, leg]:.0%} of its length"
+    v_max = max_speed(size, plan.gait)
+    if V > v_max:
+        label = plan.path.labels[int(plan.segment[f])]
+        raise ReachError(
+            f"speed {V:.3g} m/s on {label} is too fast for a {plan.gait.name} of this dog "
+            f"(size {size:g}): {need}; its fastest {plan.gait.name} is {v_max:.2g} m/s"
+        )
+    # Fast enough for a straight line: blame the tightest arc near the frame.
+    near = plan.path.evaluate(plan.timeline.s[f] + np.linspace(-size, size, 101)).segment
+    j = int(near[np.argmax(np.abs(plan.path.curvature[near]))])
+    r_min = min_turning_radius(size, plan.gait, V)
+    raise ReachError(
+        f"radius {plan.path.radius[j]:.3g} m on {plan.path.labels[j]} is below this dog's "
+        f"minimum turning radius {r_min:.2g} m at {V:.3g} m/s ({plan.gait.name}, size {size:g}): "
+        f"{need}"
+    )
+
+
+def leg_extension(plan: Plan) -> NDArray[np.float64]:
+    """Reach ratio of every leg on every frame, shape (F, 4) (> MAX_EXTENSION: unreachable)."""
+    return _pose([plan])[1][0]
+
+
+def _circle_path(radius: float) -> Path:
+    """A closed path that is one full circle (for steady-state probing)."""
+    L = 2 * np.pi * radius
+    return Path(
+        labels=("A1",),
+        is_arc=np.array([True]),
+        start=np.array([[radius, 0.0]]),
+        end=np.array([[radius, 0.0]]),
+        heading0=np.array([np.pi / 2]),
+        curvature=np.array([1.0 / radius]),
+        length=np.array([L]),
+        center=np.zeros((1, 2)),
+        radius=np.array([radius]),
+        circle=np.array([0]),
+        closed=True,
+    )
+
+
+def _line_path(length: float) -> Path:
+    return Path(
+        labels=("L2",),
+        is_arc=np.array([False]),
+        start=np.zeros((1, 2)),
+        end=np.array([[length, 0.0]]),
+        heading0=np.zeros(1),
+        curvature=np.zeros(1),
+        length=np.array([length]),
+        center=np.full((1, 2), np.nan),
+        radius=np.array([np.inf]),
+        circle=np.array([-1]),
+        closed=False,
+    )
+
+
+def _reachable(path: Path, size: float, gait: Gait, speed: float) -> bool:
+    laps = max(1.0, np.ceil(4.0 / path.total_length)) if path.closed else 1.0
+    plan = plan_walk(path, speed=speed, gait=gait, fps=60.0, laps=laps, size=size)
+    return bool(leg_extension(plan).max() <= MAX_EXTENSION)
+
+
+def min_turning_radius(size: float, gait: Gait, speed: float) -> float:
+    """Smallest steady turning radius this dog can walk at ``speed``, metres (bisection)."""
+    lo, hi = 0.02 * size, 20.0 * size
+    if not _reachable(_circle_path(hi), size, gait, speed):
+        return float("inf")
+    for _ in range(14):
+        mid = np.sqrt(lo * hi)
+        if _reachable(_circle_path(mid), size, gait, speed):
+            hi = mid
+        else:
+            lo = mid
+    return float(hi)
+
+
+def max_speed(size: float, gait: Gait) -> float:
+    """Fastest straight-line speed this dog's legs reach in ``gait``, m/s (bisection)."""
+    lo, hi = 0.05, 8.0
+    line = _line_path(6.0 * size)
+    for _ in range(14):
+        mid = 0.5 * (lo + hi)
+        if _reachable(line, size, gait, mid):
+            lo = mid
+        else:
+            hi = mid
+    return float(lo)
+
+
+def _animation(plan: Plan, Q: NDArray[np.float32], meta: dict[str, Any]) -> Animation:
+    tl = plan.timeline
+    path_json = ""
+    if plan.graph is not None:
+        import json
+
+        path_json = json.dumps(path_graph_to_dict(plan.graph))
+    return Animation(
+        skeleton=plan.skeleton,
+        fps=tl.fps,
+        time=tl.time,
+        s=tl.s,
+        curvature=plan.curvature,
+        lean=plan.lean,
+        speed=tl.speed,
+        phase=tl.phase,
+        segment=plan.segment.astype(np.int32),
+        segment_labels=plan.path.labels,
+        root_position=root_position(plan),
+        joint_rotation=Q,
+        foot_position=plan.feet.position,
+        contact=plan.feet.contact,
+        duty_factor=plan.gait.duty_factor,
+        phase_offsets=np.asarray(plan.gait.phase_offsets, dtype=float),
+        gait=plan.gait.name,
+        path_json=path_json,
+        meta=meta,
+    )
+
+
+def walk(
+    graph: PathGraph | Path,
+    *,
+    speed: float | Sequence[tuple[float, float]] | Callable[[np.ndarray], np.ndarray] = 1.0,
+    gait: str | Gait = "walk",
+    fps: float = 60.0,
+    laps: float = 1.0,
+    size: float = 1.0,
+) -> Animation:
+    """Make one dog walk a path graph.
+
+    Parameters
+    ----------
+    graph : PathGraph or Path
+    speed : float, list of (s, V) knots, or callable V(s)
+        Body speed, m/s.
+    gait : {"walk", "trot", "pace"} or Gait
+    fps : float
+        Frames per second.
+    laps : float
+        Closed graphs: how many times round.
+    size : float
+        Dog size, 1 = Labrador (withers 0.57 m).
+
+    Raises
+    ------
+    InputError
+        Bad parameters; :class:`ReachError` when the path is too tight or the
+        speed too high for the dog's legs, before anything is generated.
+    """
+    return walk_many(
+        [{"graph": graph, "speed": speed, "gait": gait, "fps": fps, "laps": laps, "size": size}]
+    )[0]
+
+
+def walk_many(dogs: Sequence[dict[str, Any]]) -> list[Animation]:
+    """Make a batch of dogs walk, posing all their frames in one array pass.
+
+    Parameters
+    ----------
+    dogs : sequence of dict
+        Each with ``graph`` (PathGraph or Path) and optionally ``speed``,
+        ``gait``, ``fps``, ``laps``, ``size`` as for :func:`walk`.
+    """
+    plans = []
+    for i, d in enumerate(dogs):
+        g = d["graph"]
+        path = build_path(g) if isinstance(g, PathGraph) else g
+        try:
+            plan = plan_walk(
+                path,
+                speed=d.get("speed", 1.0),
+                gait=d.get("gait", "walk"),
+                fps=d.get("fps", 60.0),
+                laps=d.get("laps", 1.0),
+                size=d.get("size", 1.0),
+                graph=g if isinstance(g, PathGraph) else None,
+            )
+        except InputError as e:
+            raise type(e)(f"dog {i + 1}: {e}" if len(dogs) > 1 else str(e)) from None
+        plans.append(plan)
+    # Reach is checked on the same batch pose that generates the motion, and
+    # nothing is returned when any dog fails it.
+    Qs, ratios = _pose(plans)
+    for i, (plan, ratio) in enumerate(zip(plans, ratios, strict=True)):
+        try:
+            check_reach(plan, ratio)
+        except ReachError as e:
+            raise ReachError(f"dog {i + 1}: {e}" if len(dogs) > 1 else str(e)) from None
+    return [_animation(p, Q, {"size": p.skeleton.size}) for p, Q in zip(plans, Qs, strict=True)]

@@ -1,0 +1,73 @@
+"""Torso motion: lean into turns, vertical bob, spine, neck, head and tail.
+
+Pure array functions; the caller samples the path and hands in arrays.
+
+Lean (paper eq. 5): a body turning with curvature kappa at speed V leans
+inward by ``phi = atan(V^2 kappa / g)``. Curvature jumps at tangent points,
+the lean must not: the steady-state lean is smoothed along the path with a
+raised-cosine (Hann) window of width ``V tau``. The window is C1, so lean and
+its rate are continuous, and it has compact support, so wherever an arc is
+longer than the window the lean equals eq. 5 exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.signal import oaconvolve
+
+from quadwalk.gait.patterns import G
+
+#: Time over which the lean ramps in and out at a tangent point, seconds.
+LEAN_RAMP_TIME = 0.5
+
+
+def steady_lean(speed: NDArray[np.float64], curvature: NDArray[np.float64]) -> NDArray:
+    """Paper eq. 5, ``atan(V^2 kappa / g)``, radians, + toward the left."""
+    return np.arctan(speed * speed * curvature / G)
+
+
+def smooth_lean(
+    speed: NDArray[np.float64], curvature: NDArray[np.float64], ds: float, width: float
+) -> NDArray[np.float64]:
+    """Lean along a uniform arc-length grid, ramped across curvature jumps.
+
+    Parameters
+    ----------
+    speed, curvature : array, shape (G,)
+        On a uniform grid of spacing ``ds`` metres, m/s and 1/m.
+    width : float
+        Window width, metres.
+
+    Returns
+    -------
+    lean : array, shape (G,)
+        Radians; equal to :func:`steady_lean` where it is constant over a
+        window. Within half a window of the grid's ends the window is
+        renormalised.
+    """
+    target = steady_lean(speed, curvature)
+    half = max(1, round(0.5 * width / ds))
+    k = np.hanning(2 * half + 3)[1:-1]
+    k /= k.sum()
+    num = oaconvolve(target, k, mode="same")
+    den = oaconvolve(np.ones_like(target), k, mode="same")
+    out = num / den
+    # Convolution by FFT leaves ~1e-16 noise on constant stretches; snap it
+    # back so that steady arcs reproduce eq. 5 to the last bit.
+    flat = np.abs(out - target) < 1e-12
+    out[flat] = target[flat]
+    return out
+
+
+def bob(phase: NDArray[np.float64], amplitude: float) -> NDArray[np.float64]:
+    """Vertical body oscillation at twice the stride frequency, metres.
+
+    Lowest at mid-stance of the legs (phase 0 and 0.5 of the cycle).
+    """
+    return -amplitude * np.cos(4.0 * np.pi * phase)
+
+
+def wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angles wrapped to [-pi, pi)."""
+    return (a + np.pi) % (2 * np.pi) - np.pi

@@ -1,0 +1,257 @@
+"""Speed profile, timeline and gait phase; contact schedule, footholds, swing.
+
+The body travels the path with speed ``V(s)``. Time and gait phase are both
+integrals over arc length, computed once on a fine grid::
+
+    t(s)   = integral ds / V(s)
+    phi(s) = integral ds / lambda(V(s))       (lambda: stride length)
+
+so the phase is the integral of the stride frequency ``f = V / lambda`` over
+time and a change of speed never makes a foot jump. Frames sample ``t`` at
+``fps``; ``s`` and ``phi`` at each frame follow by interpolation.
+
+Leg ``l`` with phase offset ``o_l`` is in stance while ``frac(phi - o_l) <
+duty_factor``. Its k-th foothold is the leg's nominal footprint at the body
+position of mid-stance (``phi = k + o_l + duty/2``): the point on the leg's
+own offset curve of the path, ``P(s + x_l) + y_l n(s + x_l)``. On an arc of
+radius R that curve is a circle about the same centre of radius ``R - sigma
+y_l``, so inner legs take shorter strides than outer ones and every step's
+chord is turned by half the swept angle from the heading at its start (the
+paper's Angle = theta_k / 2, eq. 4). A stance foot stays exactly at its
+foothold; a swing foot moves along a minimum-jerk curve between footholds
+with a vertical clearance bump, so its velocity is zero at lift-off and at
+touch-down and it lands exactly on the ground.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from quadwalk.errors import InputError
+from quadwalk.gait.patterns import Gait, stride_length
+from quadwalk.path.segments import Path
+
+_GRID_STEP = 0.002  # metres between samples of t(s) and phi(s)
+
+
+@dataclass(frozen=True)
+class SpeedProfile:
+    """Body speed as a function of arc length, piecewise linear between knots.
+
+    Parameters
+    ----------
+    s : tuple of float
+        Knot arc lengths, metres, increasing (cumulative over laps).
+    v : tuple of float
+        Speeds at the knots, m/s, > 0. Constant beyond the first/last knot.
+    """
+
+    s: tuple[float, ...]
+    v: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.s) != len(self.v) or not self.s:
+            raise InputError("speed profile: needs matching, non-empty s and v knots")
+        if any(not np.isfinite(v) or v <= 0 for v in self.v):
+            raise InputError(f"speed must be a positive number of m/s, got {list(self.v)}")
+        if any(b <= a for a, b in zip(self.s, self.s[1:], strict=False)):
+            raise InputError("speed profile: knot positions must increase")
+
+    def __call__(self, s: ArrayLike) -> NDArray[np.float64]:
+        return np.interp(np.asarray(s, dtype=float), self.s, self.v)
+
+
+def speed_profile(
+    spec: float | SpeedProfile | Sequence[tuple[float, float]] | Callable[[np.ndarray], np.ndarray],
+) -> Callable[[np.ndarray], np.ndarray]:
+    """A vectorised ``V(s)`` from a constant, (s, V) knots, a profile or a function."""
+    if isinstance(spec, SpeedProfile):
+        return spec
+    if callable(spec):
+        return spec
+    if isinstance(spec, int | float):
+        return SpeedProfile((0.0,), (float(spec),))
+    knots = list(spec)
+    return SpeedProfile(tuple(float(a) for a, _ in knots), tuple(float(b) for _, b in knots))
+
+
+@dataclass(frozen=True, eq=False)
+class Timeline:
+    """Per-frame body arc length, speed and phase, plus the fine grid behind them.
+
+    Attributes
+    ----------
+    time, s, speed, phase : array, shape (F,)
+        Seconds, metres, m/s, cycles.
+    s_grid, t_grid, phase_grid : array, shape (G,)
+        The fine grid (extending past both ends of the walk) they come from.
+    """
+
+    fps: float
+    time: NDArray[np.float64]
+    s: NDArray[np.float64]
+    speed: NDArray[np.float64]
+    phase: NDArray[np.float64]
+    s_grid: NDArray[np.float64]
+    t_grid: NDArray[np.float64]
+    phase_grid: NDArray[np.float64]
+
+    def s_at_phase(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """Body arc length where the gait phase reaches ``phi``, shape of ``phi``."""
+        return np.interp(phi, self.phase_grid, self.s_grid)
+
+
+def make_timeline(
+    distance: float,
+    speed: Callable[[np.ndarray], np.ndarray],
+    gait: Gait,
+    hip_height: float,
+    fps: float,
+    pad: float,
+) -> Timeline:
+    """Sample a walk of ``distance`` metres at ``fps``.
+
+    Parameters
+    ----------
+    distance : float
+        Arc length the body covers, metres.
+    speed : callable
+        ``V(s)``, m/s, vectorised.
+    hip_height : float
+        Metres, for the stride length.
+    pad : float
+        Metres of grid before 0 and after ``distance``, for footholds.
+    """
+    if not (np.isfinite(fps) and fps > 0):
+        raise InputError(f"fps must be a positive number, got {fps}")
+    n = int(np.ceil((distance + 2 * pad) / _GRID_STEP)) + 1
+    s_g = np.linspace(-pad, distance + pad, n)
+    V_g = np.asarray(speed(np.clip(s_g, 0.0, distance)), dtype=float)
+    if V_g.shape != s_g.shape or not np.all(np.isfinite(V_g)) or np.any(V_g <= 0):
+        raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
+    ds = np.diff(s_g)
+    t_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (1 / V_g[1:] + 1 / V_g[:-1]))])
+    inv_lam = 1.0 / stride_length(gait, V_g, hip_height)
+    p_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv_lam[1:] + inv_lam[:-1]))])
+    t0 = np.interp(0.0, s_g, t_g)
+    t_g -= t0
+    p_g -= np.interp(0.0, s_g, p_g)
+    duration = float(np.interp(distance, s_g, t_g))
+    F = max(2, int(np.floor(duration * fps + 1e-9)) + 1)
+    time = np.arange(F) / fps
+    s = np.interp(time, t_g, s_g)
+    return Timeline(
+        fps=float(fps),
+        time=time,
+        s=s,
+        speed=np.asarray(speed(np.clip(s, 0.0, distance)), dtype=float),
+        phase=np.interp(s, s_g, p_g),
+        s_grid=s_g,
+        t_grid=t_g,
+        phase_grid=p_g,
+    )
+
+
+def leg_footprints(path: Path, s: ArrayLike, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+    """Nominal footprints on each leg's offset curve of the path.
+
+    Parameters
+    ----------
+    s : array, shape (...)
+        Body arc length, metres.
+    x, y : array, broadcastable with ``s``
+        Leg's footprint offset ahead of and left of the body centre, metres.
+
+    Returns
+    -------
+    P : array, shape (..., 2)
+        ``P(s + x) + y n(s + x)``, n the left normal.
+    """
+    pts = path.evaluate(np.asarray(s) + np.asarray(x), extend=True)
+    n = np.stack([-np.sin(pts.heading), np.cos(pts.heading)], axis=-1)
+    return pts.position + np.asarray(y)[..., None] * n
+
+
+def min_jerk(w: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Minimum-jerk blend 10w^3 - 15w^4 + 6w^5: zero velocity and acceleration at ends."""
+    return w * w * w * (10.0 + w * (-15.0 + 6.0 * w))
+
+
+def swing_bump(w: NDArray[np.float64]) -> NDArray[np.float64]:
+    """64 w^3 (1 - w)^3: 1 at mid-swing, zero value, slope and curvature at the ends."""
+    return 64.0 * (w * (1.0 - w)) ** 3
+
+
+@dataclass(frozen=True, eq=False)
+class FootSchedule:
+    """Where the feet are.
+
+    Attributes
+    ----------
+    position : array, shape (F, 4, 3)
+        World foot positions, metres (z = 0 in stance).
+    contact : array of bool, shape (F, 4)
+    swing : array, shape (F, 4)
+        Swing progress in [0, 1) during swing, 0 in stance.
+    footholds : list of array, shape (K_l, 2), one per leg
+        Every foothold of the walk in order, metres.
+    foothold_s : list of array, shape (K_l,)
+        Body arc length at each foothold's mid-stance, metres.
+    first_step : array of int, shape (4,)
+        Step number of ``footholds[l][0]``.
+    """
+
+    position: NDArray[np.float64]
+    contact: NDArray[np.bool_]
+    swing: NDArray[np.float64]
+    footholds: list[NDArray[np.float64]]
+    foothold_s: list[NDArray[np.float64]]
+    first_step: NDArray[np.intp]
+
+
+def foot_schedule(
+    path: Path,
+    timeline: Timeline,
+    gait: Gait,
+    footprint_x: NDArray[np.float64],
+    footprint_y: NDArray[np.float64],
+    clearance: float,
+) -> FootSchedule:
+    """Contact flags, footholds and foot trajectories for all frames and legs.
+
+    Parameters
+    ----------
+    footprint_x, footprint_y : array, shape (4,)
+        Nominal footprint of each leg relative to the body centre, metres.
+    clearance : float
+        Peak swing height, metres.
+    """
+    beta = gait.duty_factor
+    off = np.asarray(gait.phase_offsets, dtype=float)
+    psi = timeline.phase[:, None] - off[None, :]  # (F, 4)
+    step = np.floor(psi).astype(np.intp)
+    u = psi - step
+    contact = u < beta
+    w = np.where(contact, 0.0, (u - beta) / (1.0 - beta))
+
+    footholds, foothold_s = [], []
+    first = step.min(axis=0)
+    position = np.empty((*psi.shape, 3))
+    for leg in range(4):
+        ks = np.arange(first[leg], step[:, leg].max() + 2)
+        s_mid = timeline.s_at_phase(ks + off[leg] + 0.5 * beta)
+        fh = leg_footprints(path, s_mid, footprint_x[leg], footprint_y[leg])
+        footholds.append(fh)
+        foothold_s.append(s_mid)
+        i = step[:, leg] - first[leg]
+        a, b = fh[i], fh[i + 1]
+        blend = min_jerk(w[:, leg])[:, None]
+        position[:, leg, :2] = a + blend * (b - a)
+        position[:, leg, 2] = clearance * swing_bump(w[:, leg])
+    # Stance feet sit exactly on their foothold (blend = 0 gives a + 0 * (b - a),
+    # which is a to the last bit, but make it explicit).
+    return FootSchedule(position, contact, w, footholds, foothold_s, first)
