@@ -6,12 +6,14 @@ The route is a chain of Dubins legs, so its length is a sum of leg lengths that
 each depend on the headings at their two ends only: dynamic programming over
 ``n_headings`` discretised headings per waypoint finds the exact optimum on that
 grid in ``O(m K^2)`` Dubins evaluations (all vectorised), and a local search
-then refines each heading continuously (coordinate descent on shrinking
-heading windows, sampled densely so the kinks of the Dubins length do not trap
-it). The result is never longer than the grid optimum. How close it is to the
-continuous optimum cannot be bounded in general (the Dubins length is not
-continuous in the headings); measured on random scenes it is within 1e-6 m of
-a grid eight times finer refined the same way (see ``docs/route.md``).
+then refines the best grid routes of several basins continuously (coordinate
+descent on shrinking heading windows, sampled densely so the kinks of the
+Dubins length do not trap it). The result is never longer than the grid
+optimum. How close it is to the continuous optimum cannot be bounded in general
+(the Dubins length is not continuous in the headings, and a narrow basin can
+fall between grid headings). Measured on 40 random scenes of 2-5 waypoints
+against a 720-heading grid with 20 refined starts: 38 agree to 3e-11 m, one is
+3e-4 m longer, one 0.035 m (0.1 %) longer (see ``docs/route.md``).
 
 :func:`corner_route` keeps the polyline: each interior corner is rounded by a
 circle of radius ``R`` tangent to both of its edges, so the route runs along
@@ -53,6 +55,7 @@ def optimal_headings(
     *,
     n_headings: int = 72,
     refine: bool = True,
+    n_starts: int = 6,
 ) -> tuple[NDArray[np.float64], float]:
     """Headings at interior points that make the chain of Dubins legs shortest.
 
@@ -68,6 +71,9 @@ def optimal_headings(
         Grid size K of the dynamic programme (2 pi / K between headings).
     refine : bool
         Refine the grid optimum by local search.
+    n_starts : int
+        Refine this many grid routes (the best through each of the best local
+        minima of the last waypoint's heading) and keep the shortest.
 
     Returns
     -------
@@ -91,45 +97,63 @@ def optimal_headings(
         back.append(np.argmin(total, axis=0))
         cost = total[back[-1], np.arange(n_headings)]
     total = cost + _leg_lengths(P[m], grid, P[m + 1], fixed1, radius)[:, 0]
-    k = int(np.argmin(total))
-    best = float(total[k])
-    idx = [k]
-    for b in reversed(back):
-        idx.append(int(b[idx[-1]]))
-    headings = np.concatenate([[heading0], grid[idx[::-1]], [heading1]])
-    if refine:
-        headings, best = _refine(P, headings, radius, TWO_PI / n_headings, best)
-    return headings, best
+    # Several starts for the refinement: the best grid route through each of the
+    # best local minima of the heading at the last waypoint (distinct basins).
+    is_min = (total <= np.roll(total, 1)) & (total <= np.roll(total, -1))
+    ks = np.flatnonzero(is_min)
+    ks = ks[np.argsort(total[ks])][: n_starts if refine else 1]
+    best_h, best = None, math.inf
+    for k in ks:
+        idx = [int(k)]
+        for b in reversed(back):
+            idx.append(int(b[idx[-1]]))
+        headings = np.concatenate([[heading0], grid[idx[::-1]], [heading1]])
+        length = float(total[k])
+        if refine:
+            headings, length = _refine(P, headings, radius, TWO_PI / n_headings, length)
+        if length < best:
+            best_h, best = headings, length
+    return best_h, best
 
 
 def _refine(
     P: NDArray, headings: NDArray, rho: float, window: float, best: float
 ) -> tuple[NDArray, float]:
-    """Coordinate descent on each interior heading over shrinking windows."""
+    """Coordinate descent on the interior headings over shrinking windows.
+
+    A heading only affects the two legs at its waypoint, so all odd and then
+    all even waypoints are updated at once (two-colour Gauss-Seidel), each by
+    the best of 33 samples across its window.
+    """
     headings = headings.copy()
     samples = np.linspace(-1.0, 1.0, 33)
     m = len(P) - 2
     while window > 1e-10:
-        improved = True
-        while improved:
-            improved = False
-            for i in range(1, m + 1):
-                cand = headings[i] + window * samples
-                legs = (
-                    _leg_lengths(P[i - 1], headings[i - 1 : i], P[i], cand, rho)[0]
-                    + _leg_lengths(P[i], cand, P[i + 1], headings[i + 1 : i + 2], rho)[:, 0]
+        for _ in range(30):
+            moved = False
+            for first in (1, 2):
+                i = np.arange(first, m + 1, 2)
+                if len(i) == 0:
+                    continue
+                cand = headings[i][:, None] + window * samples[None, :]  # (k, 33)
+                shape = cand.shape
+                prev = np.broadcast_to(np.c_[P[i - 1], headings[i - 1]][:, None], (*shape, 3))
+                here = np.stack(
+                    [np.broadcast_to(P[i, :1], shape), np.broadcast_to(P[i, 1:], shape), cand],
+                    axis=-1,
                 )
-                current = (
-                    _leg_lengths(P[i - 1], headings[i - 1 : i], P[i], headings[i : i + 1], rho)
-                    + _leg_lengths(
-                        P[i], headings[i : i + 1], P[i + 1], headings[i + 1 : i + 2], rho
-                    )
-                )[0, 0]
-                j = int(np.argmin(legs))
-                if legs[j] < current - 1e-13:
-                    best += float(legs[j] - current)
-                    headings[i] = cand[j]
-                    improved = True
+                nxt = np.broadcast_to(np.c_[P[i + 1], headings[i + 1]][:, None], (*shape, 3))
+                cost = (
+                    shortest_dubins(prev, here, rho).length + shortest_dubins(here, nxt, rho).length
+                )
+                j = np.argmin(cost, axis=1)
+                centre = cost[:, 16]
+                better = cost[np.arange(len(i)), j] < centre - 1e-13
+                if better.any():
+                    headings[i[better]] = cand[np.arange(len(i)), j][better]
+                    moved = True
+            if not moved:
+                break
         window /= 8.0
     return headings, _route_length(P, headings, rho)
 
