@@ -142,6 +142,34 @@ def cmd_path(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_walk(args: argparse.Namespace) -> int:
+    from quadwalk.animate import walk
+    from quadwalk.animation import save_animation
+
+    out = FilePath(args.output)
+    if out.suffix.lower() != ".npz":
+        raise InputError(f"{out}: the animation is written as .npz, got {out.suffix!r}")
+    graph = load_path_graph(args.file)
+    anim = walk(graph, speed=args.speed, gait=args.gait, fps=args.fps, laps=args.laps,
+                size=args.size)
+    save_animation(anim, out)
+    print(f"wrote {out}: {anim.n_frames} frames at {anim.fps:g} fps, "
+          f"{anim.time[-1]:.2f} s, {anim.s[-1] - anim.s[0]:.2f} m, gait {anim.gait}")
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from quadwalk.animation import load_animation
+    from quadwalk.metrics import check
+
+    report = check(load_animation(args.file))
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2, default=float))
+    else:
+        print(report.table())
+    return 0 if report.ok else 1
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     out = FilePath(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -205,6 +233,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="output directory (default ./quadwalk-demo)",
     )
     d.set_defaults(func=cmd_demo)
+
+    w = sub.add_parser("walk", help="walk the dog along a path graph, write an .npz")
+    w.add_argument("file", type=FilePath, help="path graph JSON")
+    w.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.npz")
+    w.add_argument("--speed", type=float, default=1.0, help="body speed, m/s (default 1)")
+    w.add_argument("--gait", default="walk", choices=["walk", "trot", "pace"])
+    w.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    w.add_argument("--laps", type=float, default=1.0, help="laps of a closed graph")
+    w.add_argument("--size", type=float, default=1.0, help="dog size, 1 = Labrador")
+    w.set_defaults(func=cmd_walk)
+
+    c = sub.add_parser("check", help="measure an animation; exit 1 if a hard limit breaks")
+    c.add_argument("file", type=FilePath, help="animation .npz")
+    c.add_argument("--json", action="store_true", help="machine-readable output")
+    c.set_defaults(func=cmd_check)
 
     q = sub.add_parser("path", help="summarise, plot or sample a path graph file")
     q.add_argument("file", type=FilePath, help="path graph JSON")
