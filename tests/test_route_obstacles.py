@@ -135,7 +135,7 @@ def test_start_or_goal_inside_an_obstacle_is_named() -> None:
     with pytest.raises(InputError, match=r"goal \(0.3, 0\) is inside obstacle 2"):
         route_around_obstacles([-5, 0, 0], [0.3, 0, 0], 0.5, obstacles, margin=0.2)
     poly = obstacles_from_json([{"polygon": [[-3, -3], [3, -3], [3, 3], [-3, 3]]}])
-    with pytest.raises(InputError, match="start .* is inside obstacle 1"):
+    with pytest.raises(InputError, match=r"start .* is inside obstacle 1"):
         route_around_obstacles([0, 0, 0], [9, 0, 0], 0.5, poly, margin=0.2)
 
 
