@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -108,13 +110,11 @@ def test_size_scales_the_mesh(mesh: DogMesh) -> None:
 def test_rest_pose_skins_to_rest(mesh: DogMesh, anim: Animation) -> None:
     """Identity rotations with the root at the origin give back the rest mesh."""
     F = 2
-    still = Animation(
-        **{
-            **anim.__dict__,
-            "time": anim.time[:F],
-            "root_position": np.zeros((F, 3)),
-            "joint_rotation": np.tile(np.float32([0, 0, 0, 1]), (F, len(anim.skeleton), 1)),
-        }
+    still = dataclasses.replace(
+        anim,
+        time=anim.time[:F],
+        root_position=np.zeros((F, 3)),
+        joint_rotation=np.tile(np.float32([0, 0, 0, 1]), (F, len(anim.skeleton), 1)),
     )
     got = skin_vertices(mesh, still, [0, 1])
     np.testing.assert_allclose(got, np.broadcast_to(mesh.positions, got.shape), atol=1e-6)
