@@ -171,26 +171,52 @@ def _f32(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return q.astype(np.float32).astype(np.float64)
 
 
+_CHUNK = 16384  # frames posed at a time: bounds memory and stays cache-friendly
+
+
 def _pose(
     plans: Sequence[Plan],
 ) -> tuple[list[NDArray[np.float32]], list[NDArray[np.float64]]]:
     """Joint rotations and leg reach ratios of every frame of every plan, in one batch.
 
-    Returns, per plan, local rotations (F, J, 4) float32 and each leg's reach
-    ratio (F, 4): the span of its two-link part over the links' length.
+    The frames of all plans are concatenated and posed together, a chunk of
+    frames at a time. Returns, per plan, local rotations (F, J, 4) float32
+    and each leg's reach ratio (F, 4): the span of its two-link part over the
+    links' length.
     """
     cat = np.concatenate
-    heading = cat([p.heading for p in plans])
-    lean = cat([p.lean for p in plans])
-    phase = cat([p.timeline.phase for p in plans])
-    spine = cat([p.spine_yaw for p in plans])
-    head = cat([p.head_turn for p in plans])
-    tail = cat([p.tail_yaw for p in plans])
-    size = cat([np.full(len(p.heading), p.skeleton.size) for p in plans])
-    target = cat([p.feet.position for p in plans])  # (N, 4, 3)
-    fold = cat([np.sin(np.pi * p.feet.swing) ** 2 for p in plans])  # (N, 4)
-    root_pos = cat([root_position(p) for p in plans])
+    x = {
+        "heading": cat([p.heading for p in plans]),
+        "lean": cat([p.lean for p in plans]),
+        "phase": cat([p.timeline.phase for p in plans]),
+        "spine": cat([p.spine_yaw for p in plans]),
+        "head": cat([p.head_turn for p in plans]),
+        "tail": cat([p.tail_yaw for p in plans]),
+        "size": cat([np.full(len(p.heading), p.skeleton.size) for p in plans]),
+        "target": cat([p.feet.position for p in plans]),
+        "fold": cat([np.sin(np.pi * p.feet.swing) ** 2 for p in plans]),
+        "root_pos": cat([root_position(p) for p in plans]),
+    }
     sk = plans[0].skeleton
+    N = len(x["heading"])
+    Q32 = np.empty((N, len(sk), 4), np.float32)
+    ratio = np.empty((N, 4))
+    for a in range(0, N, _CHUNK):
+        part = {k: v[a : a + _CHUNK] for k, v in x.items()}
+        Q32[a : a + _CHUNK], ratio[a : a + _CHUNK] = _pose_arrays(part, sk)
+    bounds = np.cumsum([0] + [len(p.heading) for p in plans])
+    pairs = list(itertools.pairwise(bounds))
+    return [Q32[a:b] for a, b in pairs], [ratio[a:b] for a, b in pairs]
+
+
+def _pose_arrays(
+    x: dict[str, NDArray[np.float64]], sk: Skeleton
+) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
+    """Pose a block of frames: local rotations (N, J, 4) and reach ratios (N, 4)."""
+    heading, lean, phase = x["heading"], x["lean"], x["phase"]
+    spine, head, tail, size = x["spine"], x["head"], x["tail"], x["size"]
+    target, fold, root_pos = x["target"], x["fold"], x["root_pos"]
+    # Dogs of different sizes share the pose: geometry is size-1 and scaled.
     N, J = len(heading), len(sk)
     idx = sk.index
 
@@ -213,18 +239,20 @@ def _pose(
     Q = _f32(Q)
 
     # Girdle world frames by forward kinematics of the (rounded) spine.
-    R = matrices_from_quaternions(Q)
+    girdle = ("root", "spine_front", "chest", "spine_rear", "pelvis")
+    Rg = matrices_from_quaternions(Q[:, [idx(n) for n in girdle]])
+    R = {n: Rg[:, k] for k, n in enumerate(girdle)}
     off = sk.offsets / sk.size  # size-1 offsets; scaled per frame below
     s3 = size[:, None]
-    W_mid = R[:, idx("root")]  # spine_mid's local rotation is the identity
+    W_mid = R["root"]  # spine_mid's local rotation is the identity
     p_mid = root_pos + s3 * (W_mid @ off[idx("spine_mid")])
-    W_sf = W_mid @ R[:, idx("spine_front")]
+    W_sf = W_mid @ R["spine_front"]
     p_sf = p_mid + s3 * (W_mid @ off[idx("spine_front")])
-    W_ch = W_sf @ R[:, idx("chest")]
+    W_ch = W_sf @ R["chest"]
     p_ch = p_sf + s3 * (W_sf @ off[idx("chest")])
-    W_sr = W_mid @ R[:, idx("spine_rear")]
+    W_sr = W_mid @ R["spine_rear"]
     p_sr = p_mid + s3 * (W_mid @ off[idx("spine_rear")])
-    W_pe = W_sr @ R[:, idx("pelvis")]
+    W_pe = W_sr @ R["pelvis"]
     p_pe = p_sr + s3 * (W_sr @ off[idx("pelvis")])
     q_ch = qmul(qmul(Q[:, idx("root")], Q[:, idx("spine_front")]), Q[:, idx("chest")])
     q_pe = qmul(qmul(Q[:, idx("root")], Q[:, idx("spine_rear")]), Q[:, idx("pelvis")])
@@ -253,12 +281,7 @@ def _pose(
         q_last_inv = q_last * np.array([-1.0, -1.0, -1.0, 1.0])
         Q[:, idx(f"{leg}_paw")] = qmul(q_last_inv, qaxis(2, yaw))
 
-    bounds = np.cumsum([0] + [len(p.heading) for p in plans])
-    Q32 = Q.astype(np.float32)
-    return (
-        [Q32[a:b] for a, b in itertools.pairwise(bounds)],
-        [ratio[a:b] for a, b in itertools.pairwise(bounds)],
-    )
+    return Q.astype(np.float32), ratio
 
 
 def root_position(plan: Plan) -> NDArray[np.float64]:

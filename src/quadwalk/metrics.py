@@ -75,8 +75,7 @@ class Report:
         return "\n".join(rows)
 
     def to_dict(self) -> dict:
-        return {"ok": self.ok,
-                "metrics": [asdict(m) | {"ok": m.ok} for m in self.metrics]}
+        return {"ok": self.ok, "metrics": [asdict(m) | {"ok": m.ok} for m in self.metrics]}
 
 
 def stance_intervals(contact: NDArray[np.bool_]) -> NDArray[np.intp]:
@@ -270,33 +269,77 @@ def check(anim: Animation) -> Report:
         if steady.any():
             want = steady_lean(anim.speed, anim.curvature)
             e = np.degrees(np.abs(anim.lean - want)[steady]).max()
-            m.append(Metric("lean error on steady arcs", float(e), "deg", 0.01,
-                            f"{int(steady.sum())} frames"))
+            m.append(
+                Metric(
+                    "lean error on steady arcs",
+                    float(e),
+                    "deg",
+                    0.01,
+                    f"{int(steady.sum())} frames",
+                )
+            )
         e4, n4 = step_direction_error(anim, path)
         if n4:
-            m.append(Metric("step direction error (eq.4)", float(np.degrees(e4)), "deg", 0.01,
-                            f"{n4} steps on arcs"))
+            m.append(
+                Metric(
+                    "step direction error (eq.4)",
+                    float(np.degrees(e4)),
+                    "deg",
+                    0.01,
+                    f"{n4} steps on arcs",
+                )
+            )
     m.append(Metric("largest lean", float(np.degrees(np.abs(anim.lean).max())), "deg"))
     duty, offs = gait_timing(anim)
     cycle_frames = anim.fps / max(float(np.median(np.gradient(anim.phase) * anim.fps)), 1e-9)
     tol = 1.5 / cycle_frames  # sampling: events are known to a frame
     derr = np.nanmax(np.abs(duty - anim.duty_factor))
-    m.append(Metric("duty factor error", float(derr), "cycle", tol,
-                    "measured " + " ".join(f"{LEGS[i]}={duty[i]:.3f}" for i in range(4))
-                    + f" (gait {anim.duty_factor:.3f})"))
+    m.append(
+        Metric(
+            "duty factor error",
+            float(derr),
+            "cycle",
+            tol,
+            "measured "
+            + " ".join(f"{LEGS[i]}={duty[i]:.3f}" for i in range(4))
+            + f" (gait {anim.duty_factor:.3f})",
+        )
+    )
     oerr = np.nanmax(np.abs(wrap_angle(2 * np.pi * (offs - anim.phase_offsets)))) / (2 * np.pi)
-    m.append(Metric("phase offset error", float(oerr), "cycle", tol,
-                    "measured " + " ".join(f"{LEGS[i]}={offs[i]:.3f}" for i in range(4))))
+    m.append(
+        Metric(
+            "phase offset error",
+            float(oerr),
+            "cycle",
+            tol,
+            "measured " + " ".join(f"{LEGS[i]}={offs[i]:.3f}" for i in range(4)),
+        )
+    )
     n, margin = stability(anim)
     need = 2 if anim.gait == "walk" else 0
-    m.append(Metric("fewest feet down", float(n.min()), "feet", None,
-                    f"mean {n.mean():.2f}; walk needs >= 2"))
+    m.append(
+        Metric(
+            "fewest feet down",
+            float(n.min()),
+            "feet",
+            None,
+            f"mean {n.mean():.2f}; walk needs >= 2",
+        )
+    )
     if need:
-        m.append(Metric("walk: feet-down shortfall", float(max(0, need - int(n.min()))), "feet",
-                        0.0))
+        m.append(
+            Metric("walk: feet-down shortfall", float(max(0, need - int(n.min()))), "feet", 0.0)
+        )
     stable = margin[n >= 3]
-    m.append(Metric("static stability margin", float(stable.min()) if stable.size else np.nan,
-                    "m", None, f"statically stable {np.mean(margin > 0):.0%} of frames"))
+    m.append(
+        Metric(
+            "static stability margin",
+            float(stable.min()) if stable.size else np.nan,
+            "m",
+            None,
+            f"statically stable {np.mean(margin > 0):.0%} of frames",
+        )
+    )
     ang = joint_angles(anim)
     worst, where = 0.0, ""
     for k, a in ang.items():
@@ -306,6 +349,13 @@ def check(anim: Animation) -> Report:
             worst, where = v, k
     m.append(Metric("joint limit excess", float(np.degrees(worst)), "deg", 0.0, where))
     w, joint = angular_velocity(anim)
-    m.append(Metric("peak joint angular velocity", float(np.degrees(w)), "deg/s",
-                    float(np.degrees(MAX_ANGULAR_VELOCITY)), joint))
+    m.append(
+        Metric(
+            "peak joint angular velocity",
+            float(np.degrees(w)),
+            "deg/s",
+            float(np.degrees(MAX_ANGULAR_VELOCITY)),
+            joint,
+        )
+    )
     return Report(tuple(m))
