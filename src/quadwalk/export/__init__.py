@@ -8,6 +8,8 @@ writer (:func:`export_bvh`). It reads an :class:`~quadwalk.animation.Animation`
 and nothing upstream of it (the path is re-read from ``Animation.path_json``).
 """
 
-from quadwalk.export.mesh import DogMesh, dog_mesh, skin_vertices
+from quadwalk.export.bvh import export_bvh
+from quadwalk.export.gltf import export_gltf
+from quadwalk.export.mesh import DogMesh, dog_mesh, skin_normals, skin_vertices
 
-__all__ = ["DogMesh", "dog_mesh", "skin_vertices"]
+__all__ = ["DogMesh", "dog_mesh", "export_bvh", "export_gltf", "skin_normals", "skin_vertices"]
