@@ -170,6 +170,28 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from quadwalk.animation import load_animation
+
+    out = FilePath(args.output)
+    kind = out.suffix.lower()
+    if kind not in (".glb", ".bvh"):
+        raise InputError(f"{out}: unknown output type {out.suffix!r} (use .glb or .bvh)")
+    if kind == ".glb" and (args.units not in (None, "m") or args.up not in (None, "y")):
+        raise InputError("glTF is always metres and Y-up: --units/--up apply to .bvh only")
+    anim = load_animation(args.file)
+    if kind == ".glb":
+        from quadwalk.export.gltf import export_gltf
+
+        export_gltf(anim, out)
+    else:
+        from quadwalk.export.bvh import export_bvh
+
+        export_bvh(anim, out, units=args.units or "m", up=args.up or "z")
+    print(f"wrote {out}: {anim.n_frames} frames at {anim.fps:g} fps")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     out = FilePath(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -287,6 +309,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--out", type=FilePath, metavar="OUT.json", help="write the path graph")
     r.add_argument("--plot", type=FilePath, metavar="OUT.png", help="draw the route")
     r.set_defaults(func=cmd_route)
+
+    e = sub.add_parser("export", help="write an animation as glTF (.glb) or BVH (.bvh)")
+    e.add_argument("file", type=FilePath, help="animation .npz (quadwalk walk -o ...)")
+    e.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.glb|OUT.bvh")
+    e.add_argument("--units", choices=["m", "cm"], help="BVH length unit (default m)")
+    e.add_argument("--up", choices=["z", "y"], help="BVH up axis (default z, as quadwalk)")
+    e.set_defaults(func=cmd_export)
     return p
 
 
