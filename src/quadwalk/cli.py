@@ -143,6 +143,22 @@ def cmd_path(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_speed(text: str) -> float | list[tuple[float, float]]:
+    """``--speed``: a number of m/s, or ``s:V`` knots separated by commas."""
+    try:
+        if ":" not in text:
+            return float(text)
+        knots = []
+        for part in text.split(","):
+            a, b = part.split(":")
+            knots.append((float(a), float(b)))
+        return knots
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a speed in m/s or s:V knots like 0:0.8,20:1.2, got {text!r}"
+        ) from None
+
+
 def cmd_walk(args: argparse.Namespace) -> int:
     from quadwalk.animate import walk
     from quadwalk.animation import save_animation
@@ -151,11 +167,14 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if out.suffix.lower() != ".npz":
         raise InputError(f"{out}: the animation is written as .npz, got {out.suffix!r}")
     graph = load_path_graph(args.file)
-    anim = walk(graph, speed=args.speed, gait=args.gait, fps=args.fps, laps=args.laps,
-                size=args.size)
+    anim = walk(
+        graph, speed=args.speed, gait=args.gait, fps=args.fps, laps=args.laps, size=args.size
+    )
     save_animation(anim, out)
-    print(f"wrote {out}: {anim.n_frames} frames at {anim.fps:g} fps, "
-          f"{anim.time[-1]:.2f} s, {anim.s[-1] - anim.s[0]:.2f} m, gait {anim.gait}")
+    print(
+        f"wrote {out}: {anim.n_frames} frames at {anim.fps:g} fps, "
+        f"{anim.time[-1]:.2f} s, {anim.s[-1] - anim.s[0]:.2f} m, gait {anim.gait}"
+    )
     return 0
 
 
@@ -260,7 +279,14 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("walk", help="walk the dog along a path graph, write an .npz")
     w.add_argument("file", type=FilePath, help="path graph JSON")
     w.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.npz")
-    w.add_argument("--speed", type=float, default=1.0, help="body speed, m/s (default 1)")
+    w.add_argument(
+        "--speed",
+        type=parse_speed,
+        default=1.0,
+        metavar="V|s:V,s:V,...",
+        help="body speed, m/s (default 1), or a profile of (arc length m: speed "
+        "m/s) knots, linear between them, e.g. 0:0.8,20:1.2",
+    )
     w.add_argument("--gait", default="walk", choices=["walk", "trot", "pace"])
     w.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
     w.add_argument("--laps", type=float, default=1.0, help="laps of a closed graph")

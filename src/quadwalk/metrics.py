@@ -33,7 +33,9 @@ from quadwalk.path.graph import build_path
 from quadwalk.path.io import path_graph_from_dict
 from quadwalk.path.segments import Path
 
-MAX_ANGULAR_VELOCITY = np.radians(2500.0)  # rad/s; beyond this a joint "pops"
+# A joint "pops" when it turns faster than any swing needs: 3000 deg/s is 50
+# degrees in one frame at 60 fps. Swing-phase carpal folding peaks near 2000.
+MAX_ANGULAR_VELOCITY = np.radians(3000.0)  # rad/s
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ SCAPULA_SLOPE = 0.45
 SCAPULA_FOLLOW = 1.0
 #: Pastern slope in stance and its fold at mid-swing, radians.
 PASTERN_SLOPE = 0.2
-PASTERN_FOLD = 1.3
+PASTERN_FOLD = 1.1
 
 #: Hard anatomical limits of the joint angles, radians: (low, high) of the
 #: angle named (see :class:`LegAngles`).
