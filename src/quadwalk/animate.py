@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from quadwalk.animation import Animation
-from quadwalk.body.ik import MAX_EXTENSION, fore_leg_ik, hind_leg_ik
+from quadwalk.body.ik import JOINT_LIMITS, MAX_EXTENSION, fore_leg_ik, hind_leg_ik
 from quadwalk.body.skeleton import LEGS, Skeleton, dog_skeleton
 from quadwalk.body.torso import LEAN_RAMP_TIME, bob, smooth_lean, wrap_angle
 from quadwalk.body.transforms import (
@@ -297,13 +297,21 @@ def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
     The message names the segment, its radius, the speed and the limit that
     is broken (the dog's minimum turning radius or its fastest speed).
     """
-    bad = ratio > MAX_EXTENSION
-    if not bad.any():
+    bend = np.abs(spine_bend(plan)).max(axis=1)
+    hi = JOINT_LIMITS["spine"][1]
+    if not (ratio > MAX_EXTENSION).any() and not (bend > hi).any():
         return
-    f, leg = np.unravel_index(np.argmax(ratio), ratio.shape)
-    V = float(plan.timeline.speed[f])
     size = plan.skeleton.size
-    need = f"the {LEGS[leg]} leg would need {ratio[f, leg]:.0%} of its length"
+    if (ratio > MAX_EXTENSION).any():
+        f, leg = np.unravel_index(np.argmax(ratio), ratio.shape)
+        need = f"the {LEGS[leg]} leg would need {ratio[f, leg]:.0%} of its length"
+    else:
+        f = int(np.argmax(bend))
+        need = (
+            f"its spine would bend {np.degrees(bend[f]):.0f}° at one joint "
+            f"(limit {np.degrees(hi):.0f}°)"
+        )
+    V = float(plan.timeline.speed[f])
     v_max = max_speed(size, plan.gait)
     if V > v_max:
         label = plan.path.labels[int(plan.segment[f])]
@@ -319,6 +327,14 @@ def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
         f"radius {plan.path.radius[j]:.3g} m on {plan.path.labels[j]} is below this dog's "
         f"minimum turning radius {r_min:.2g} m at {V:.3g} m/s ({plan.gait.name}, size {size:g}): "
         f"{need}"
+    )
+
+
+def spine_bend(plan: Plan) -> NDArray[np.float64]:
+    """Lateral bend (local yaw) of spine_front, chest, spine_rear, pelvis, (F, 4), radians."""
+    y = plan.spine_yaw
+    return np.column_stack(
+        [y[:, 0] - plan.heading, y[:, 1] - y[:, 0], y[:, 2] - plan.heading, y[:, 3] - y[:, 2]]
     )
 
 
@@ -364,7 +380,8 @@ def _line_path(length: float) -> Path:
 def _reachable(path: Path, size: float, gait: Gait, speed: float) -> bool:
     laps = max(1.0, np.ceil(4.0 / path.total_length)) if path.closed else 1.0
     plan = plan_walk(path, speed=speed, gait=gait, fps=60.0, laps=laps, size=size)
-    return bool(leg_extension(plan).max() <= MAX_EXTENSION)
+    spine_ok = np.abs(spine_bend(plan)).max() <= JOINT_LIMITS["spine"][1]
+    return bool(spine_ok and leg_extension(plan).max() <= MAX_EXTENSION)
 
 
 def min_turning_radius(size: float, gait: Gait, speed: float) -> float:

@@ -240,6 +240,9 @@ def joint_angles(anim: Animation) -> dict[str, NDArray[np.float64]]:
             out["hip"].append(theta)
             out["stifle"].append(hinge(Q[:, idx(f"{leg}_tibia")]))
             out["hock"].append(hinge(Q[:, idx(f"{leg}_metatarsus")]))
+    for name in ("spine_front", "chest", "spine_rear", "pelvis"):
+        q = Q[:, idx(name)]
+        out["spine"].append(2.0 * np.arctan2(q[:, 2], q[:, 3]))
     return {k: np.concatenate(v) for k, v in out.items() if v}
 
 

@@ -49,6 +49,10 @@ JOINT_LIMITS: dict[str, tuple[float, float]] = {
     "hip": np.radians((-50.0, 120.0)),
     "stifle": np.radians((-155.0, 0.0)),
     "hock": np.radians((0.0, 155.0)),
+    # Lateral flexion of each spine joint (spine_front, chest, spine_rear,
+    # pelvis): the canine thoracolumbar spine bends about 30 degrees a joint
+    # here, so a 0.5 m body cannot curl tighter than about 0.4 m radius.
+    "spine": np.radians((-30.0, 30.0)),
 }
 FORE_ANGLES = ("abduction", "scapula", "shoulder", "elbow", "carpus")
 HIND_ANGLES = ("abduction", "hip", "stifle", "hock")
