@@ -1,4 +1,7 @@
-"""Matplotlib figures: the path graph as in the paper's Fig. 3."""
+"""Matplotlib figures: the path graph as in the paper's Fig. 3, and plots of
+an animation: footprints, the footfall (gait) diagram, lean along the path
+and stride lengths. Everything is drawn on Agg figures made directly (no
+pyplot state) and saved through :func:`save_figure` (atomic)."""
 
 from __future__ import annotations
 
@@ -6,7 +9,10 @@ from pathlib import Path as FilePath
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
+from quadwalk.animation import Animation
+from quadwalk.body.skeleton import LEGS
 from quadwalk.errors import InputError
 from quadwalk.path.geometry import directed_tangents
 from quadwalk.path.graph import PathGraph
@@ -154,3 +160,262 @@ def save_figure(fig: Figure, out: str | FilePath) -> None:
         )
     with atomic_path(out) as tmp:
         fig.savefig(tmp, bbox_inches="tight", format=out.suffix.lower().lstrip("."))
+
+
+# ----------------------------------------------------------------- animation plots
+
+#: Leg colours: left warm, right cool; fore legs darker than hind legs.
+LEG_COLORS = {"LF": "#c0392b", "RF": "#1f5fa8", "LH": "#f39c12", "RH": "#31b5c9"}
+PLOT_KINDS = ("path", "footprints", "gait", "lean", "stride")
+G = 9.81
+
+
+def footholds(anim: Animation) -> list[tuple[NDArray[np.float64], NDArray[np.intp]]]:
+    """Stance footholds per leg, in :data:`LEGS` order.
+
+    Each entry is ``(positions (N, 3) m, mid-stance frame (N,))``: the foot's
+    mean position over each stance interval (a planted foot does not move, so
+    that is where it stood) and the frame in the middle of the stance.
+    """
+    c = np.asarray(anim.contact, bool)
+    F = len(c)
+    out = []
+    for leg in range(c.shape[1]):
+        x = np.concatenate([[False], c[:, leg], [False]]).astype(np.int8)
+        d = np.diff(x)
+        start, end = np.flatnonzero(d == 1), np.flatnonzero(d == -1)  # [start, end)
+        if len(start) == 0:
+            out.append((np.zeros((0, 3)), np.zeros(0, np.intp)))
+            continue
+        csum = np.vstack([np.zeros((1, 3)), np.cumsum(anim.foot_position[:, leg], axis=0)])
+        mean = (csum[end] - csum[start]) / (end - start)[:, None]
+        out.append((mean, np.minimum((start + end - 1) // 2, F - 1)))
+    return out
+
+
+def _anim_path(anim: Animation) -> tuple[PathGraph, Path] | None:
+    if not anim.path_json:
+        return None
+    from quadwalk.path import build_path, parse_path_graph
+
+    graph = parse_path_graph(anim.path_json)
+    return graph, build_path(graph)
+
+
+def _draw_footholds(anim: Animation, ax: Axes, ms: float = 3.0) -> None:
+    for leg, (pos, _) in zip(LEGS, footholds(anim), strict=True):
+        ax.plot(
+            pos[:, 0],
+            pos[:, 1],
+            ls="none",
+            marker="o",
+            ms=ms,
+            mew=0,
+            color=LEG_COLORS[leg],
+            label=leg,
+            zorder=6,
+        )
+
+
+def plot_path_with_footprints(anim: Animation, ax: Axes | None = None) -> Axes:
+    """The walked path graph as in the paper's Fig. 3 with every stance foothold,
+    coloured by leg."""
+    if ax is None:
+        _, ax = _new_figure((10.0, 7.5))
+    scene = _anim_path(anim)
+    if scene is not None:
+        plot_path_graph(*scene, ax)
+    else:
+        ax.plot(*anim.root_position[:, :2].T, color=PATH_COLOR, lw=2)
+        ax.set_aspect("equal")
+    _draw_footholds(anim, ax, ms=2.0)
+    ax.legend(loc="upper right", title="footholds", fontsize=8, markerscale=2)
+    return ax
+
+
+def plot_footprints(anim: Animation, ax: Axes | None = None, *, window: float = 2.4) -> Axes:
+    """Footprints close up around the tightest arc the dog walked: inner legs
+    step short, outer legs long (paper Fig. 1). ``window`` is the side, m."""
+    if ax is None:
+        _, ax = _new_figure((8.0, 8.0))
+    k = int(np.argmax(np.abs(anim.curvature)))
+    centre = anim.root_position[k, :2]
+    scene = _anim_path(anim)
+    if scene is not None:
+        graph, path = scene
+        th = np.linspace(0, 2 * np.pi, 361)
+        for c, r in zip(graph.centers, graph.radii, strict=True):
+            ax.plot(c[0] + r * np.cos(th), c[1] + r * np.sin(th), color=FAINT, lw=1.0)
+        L = path.total_length
+        s = np.linspace(0.0, np.nextafter(L, 0), max(2, int(L / 0.01)))
+        p = path.evaluate(s).position
+        ax.plot(p[:, 0], p[:, 1], color=PATH_COLOR, lw=2.5, alpha=0.8, zorder=3)
+    ax.plot(*anim.root_position[:, :2].T, color="#555b66", lw=0.8, ls=":", label="body centre")
+    for leg, (pos, _) in zip(LEGS, footholds(anim), strict=True):
+        ax.plot(
+            pos[:, 0],
+            pos[:, 1],
+            ls="-",
+            lw=0.6,
+            marker="o",
+            ms=5,
+            color=LEG_COLORS[leg],
+            label=leg,
+            zorder=6,
+        )
+    half = window / 2
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    label = anim.label[k]
+    ax.set_title(f"Footholds on {label} (curvature {anim.curvature[k]:+.2f} 1/m), coloured by leg")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(True, color="#eeeeee", lw=0.6, zorder=0)
+    return ax
+
+
+def plot_gait(anim: Animation, ax: Axes | None = None, *, cycles: float = 4.0) -> Axes:
+    """Hildebrand-style footfall diagram: one row per leg (LF RF LH RH), dark
+    bars while the foot is on the ground, over ``cycles`` gait cycles from the
+    first full cycle."""
+    if ax is None:
+        _, ax = _new_figure((10.0, 3.6))
+    t = anim.time
+    phase = anim.phase
+    t0_i = int(np.searchsorted(phase, np.floor(phase[0]) + 1.0))
+    if t0_i >= len(t) - 1:
+        t0_i = 0
+    t1_i = int(np.searchsorted(phase, phase[t0_i] + cycles))
+    t1_i = min(max(t1_i, t0_i + 2), len(t))
+    sl = slice(t0_i, t1_i)
+    tt = t[sl]
+    dt = 1.0 / anim.fps
+    for row in range(len(LEGS)):
+        c = np.asarray(anim.contact[sl, row], bool)
+        x = np.concatenate([[False], c, [False]]).astype(np.int8)
+        d = np.diff(x)
+        start, end = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+        bars = [(tt[a], tt[b - 1] - tt[a] + dt) for a, b in zip(start, end, strict=True)]
+        y = len(LEGS) - 1 - row
+        ax.broken_barh(bars, (y - 0.35, 0.7), facecolors="#2b2b2b")
+        ax.broken_barh(
+            [(tt[0], tt[-1] - tt[0] + dt)], (y - 0.35, 0.7), facecolors="#ececec", zorder=0
+        )
+    ax.set_yticks(range(len(LEGS)), list(reversed(LEGS)))
+    ax.set_xlim(tt[0], tt[-1] + dt)
+    ax.set_xlabel("time (s)")
+    off = " ".join(f"{leg} {o:.2f}" for leg, o in zip(LEGS, anim.phase_offsets, strict=True))
+    ax.set_title(
+        f"Footfall diagram ({anim.gait}): duty factor {anim.duty_factor:.2f}; "
+        f"phase offsets {off} (stance dark)"
+    )
+    return ax
+
+
+def plot_lean(anim: Animation, axes: tuple[Axes, Axes] | None = None) -> tuple[Axes, Axes]:
+    """Lean angle and curvature along ``s``, with eq. 5, atan(V² κ / g), overlaid."""
+    if axes is None:
+        fig, _ = _new_figure((11.0, 6.0))
+        fig.clear()
+        top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
+    else:
+        top, bottom = axes
+    s = anim.s
+    eq5 = np.arctan(anim.speed**2 * anim.curvature / G)
+    top.plot(s, np.degrees(eq5), color="#b3261e", lw=1.2, ls="--", label="eq. 5: atan(V²κ/g)")
+    top.plot(s, np.degrees(anim.lean), color=PATH_COLOR, lw=1.8, label="torso lean")
+    top.axhline(0, color="#999999", lw=0.6)
+    top.set_ylabel("lean (deg, + left)")
+    top.legend(loc="upper right", fontsize=8)
+    top.set_title("Torso lean into the turns along the path")
+    bottom.plot(s, anim.curvature, color="#1b6e20", lw=1.2)
+    bottom.axhline(0, color="#999999", lw=0.6)
+    bottom.set_ylabel("curvature (1/m)")
+    bottom.set_xlabel("s (m)")
+    # Segment labels at the middle of each visit.
+    seg = anim.segment
+    change = np.flatnonzero(np.diff(seg) != 0) + 1
+    starts = np.concatenate([[0], change])
+    ends = np.concatenate([change, [len(seg)]])
+    for a, b in zip(starts, ends, strict=True):
+        label = anim.segment_labels[seg[a]]
+        if label.startswith("A"):
+            for ax in (top, bottom):
+                ax.axvspan(s[a], s[b - 1], color="#f3e6e4", lw=0, zorder=0)
+        bottom.text(
+            (s[a] + s[b - 1]) / 2,
+            1.02,
+            label,
+            transform=bottom.get_xaxis_transform(),
+            ha="center",
+            va="bottom",
+            fontsize=7,
+            color="#555b66",
+        )
+    for ax in (top, bottom):
+        ax.grid(True, color="#eeeeee", lw=0.6)
+    return top, bottom
+
+
+def stride_lengths(anim: Animation) -> dict[str, tuple[NDArray[np.float64], NDArray[np.intp]]]:
+    """Stride length of every leg: distance between successive footholds (m)
+    and the segment index (at the later foothold's mid-stance) it belongs to."""
+    out = {}
+    for leg, (pos, mid) in zip(LEGS, footholds(anim), strict=True):
+        d = np.linalg.norm(np.diff(pos[:, :2], axis=0), axis=1)
+        out[leg] = (d, anim.segment[mid[1:]].astype(np.intp))
+    return out
+
+
+def plot_stride(anim: Animation, ax: Axes | None = None) -> Axes:
+    """Mean stride length per leg on each path segment (grouped bars)."""
+    if ax is None:
+        _, ax = _new_figure((12.0, 4.8))
+    labels = anim.segment_labels
+    M = len(labels)
+    strides = stride_lengths(anim)
+    x = np.arange(M)
+    width = 0.2
+    lo, hi = np.inf, -np.inf
+    for i, leg in enumerate(LEGS):
+        d, seg = strides[leg]
+        count = np.bincount(seg, minlength=M)
+        total = np.bincount(seg, weights=d, minlength=M)
+        mean = np.divide(total, count, out=np.full(M, np.nan), where=count > 0)
+        ax.bar(x + (i - 1.5) * width, mean, width, color=LEG_COLORS[leg], label=leg)
+        if np.isfinite(mean).any():
+            lo, hi = min(lo, np.nanmin(mean)), max(hi, np.nanmax(mean))
+    if np.isfinite(lo) and hi > lo:
+        pad = 0.25 * (hi - lo)
+        ax.set_ylim(max(0.0, lo - 2 * pad), hi + pad)
+    ax.set_xticks(x, labels)
+    ax.set_xlabel("path segment (arcs A, lines L)")
+    ax.set_ylabel("mean stride length (m)")
+    ax.set_title("Stride length per leg on each segment: inner legs step short on arcs")
+    ax.legend(ncols=4, fontsize=8, loc="lower right")
+    ax.grid(True, axis="y", color="#eeeeee", lw=0.6)
+    return ax
+
+
+def plot_animation(anim: Animation, kind: str, out: str | FilePath) -> None:
+    """Draw one of :data:`PLOT_KINDS` for ``anim`` and save it atomically."""
+    if kind not in PLOT_KINDS:
+        raise InputError(f"unknown plot kind {kind!r} (use {', '.join(PLOT_KINDS)})")
+    out = FilePath(out)
+    if out.suffix.lower() not in FIGURE_FORMATS:
+        raise InputError(
+            f"{out}: unknown figure format {out.suffix!r} (use {', '.join(FIGURE_FORMATS)})"
+        )
+    if kind == "path":
+        ax = plot_path_with_footprints(anim)
+    elif kind == "footprints":
+        ax = plot_footprints(anim)
+    elif kind == "gait":
+        ax = plot_gait(anim)
+    elif kind == "lean":
+        ax = plot_lean(anim)[0]
+    else:
+        ax = plot_stride(anim)
+    save_figure(ax.figure, out)
