@@ -17,7 +17,9 @@ aims at a point further ahead on the path, so it turns first.
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -201,9 +203,19 @@ def _pose(
     N = len(x["heading"])
     Q32 = np.empty((N, len(sk), 4), np.float32)
     ratio = np.empty((N, 4))
-    for a in range(0, N, _CHUNK):
+
+    def pose_chunk(a: int) -> None:
         part = {k: v[a : a + _CHUNK] for k, v in x.items()}
         Q32[a : a + _CHUNK], ratio[a : a + _CHUNK] = _pose_arrays(part, sk)
+
+    # numpy releases the GIL inside its array loops, so chunks pose in
+    # parallel on threads; each writes only its own rows.
+    starts = range(0, N, _CHUNK)
+    if len(starts) > 1:
+        with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
+            list(pool.map(pose_chunk, starts))
+    else:
+        pose_chunk(0)
     bounds = np.cumsum([0] + [len(p.heading) for p in plans])
     pairs = list(itertools.pairwise(bounds))
     return [Q32[a:b] for a, b in pairs], [ratio[a:b] for a, b in pairs]

@@ -108,7 +108,7 @@ def path_of(anim: Animation) -> Path | None:
 
 def _steady_arc_frames(anim: Animation, path: Path) -> NDArray[np.bool_]:
     seg, t, _ = path.locate(anim.s)
-    margin = 0.5 * LEAN_RAMP_TIME * float(np.mean(anim.speed)) + 0.01
+    margin = 0.5 * LEAN_RAMP_TIME * float(np.mean(anim.speed)) + 0.05
     steady = path.is_arc[seg] & (t > margin) & (path.length[seg] - t > margin)
     # The speed must be constant over the ramp window too.
     dv = np.abs(np.gradient(anim.speed)) * anim.fps

@@ -35,7 +35,7 @@ from quadwalk.errors import InputError
 from quadwalk.gait.patterns import Gait, stride_length
 from quadwalk.path.segments import Path
 
-_GRID_STEP = 0.002  # metres between samples of t(s) and phi(s)
+_GRID_STEP = 0.01  # metres between samples of t(s), phi(s) and the lean
 
 
 @dataclass(frozen=True)
