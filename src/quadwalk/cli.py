@@ -263,6 +263,18 @@ def cmd_route(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_edit(args: argparse.Namespace) -> int:
+    from quadwalk.edit.server import make_server, server_url
+
+    server = make_server(args.file, host=args.host, port=args.port)
+    print(f"quadwalk editor on {server_url(server)} (Ctrl-C stops it)", flush=True)
+    try:
+        server.serve_forever()
+    finally:
+        server.server_close()
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="quadwalk", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -343,6 +355,12 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--units", choices=["m", "cm"], help="BVH length unit (default m)")
     e.add_argument("--up", choices=["z", "y"], help="BVH up axis (default z, as quadwalk)")
     e.set_defaults(func=cmd_export)
+
+    ed = sub.add_parser("edit", help="the browser editor: design a path graph, watch the dog walk")
+    ed.add_argument("file", nargs="?", type=FilePath, help="path graph JSON to open (default fig2)")
+    ed.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
+    ed.add_argument("--port", type=int, default=8765, help="TCP port (default 8765; 0: any free)")
+    ed.set_defaults(func=cmd_edit)
     return p
 
 
