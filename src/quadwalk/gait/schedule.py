@@ -73,7 +73,7 @@ def speed_profile(
         return spec
     if callable(spec):
         return spec
-    if isinstance(spec, int | float):
+    if isinstance(spec, int | float | np.integer | np.floating):
         return SpeedProfile((0.0,), (float(spec),))
     knots = list(spec)
     return SpeedProfile(tuple(float(a) for a, _ in knots), tuple(float(b) for _, b in knots))
