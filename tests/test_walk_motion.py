@@ -379,3 +379,20 @@ def test_stride_frequency_follows_the_local_speed() -> None:
         T = float(stride(V)) / V
         assert np.abs(d - T).max() <= 1.0 / fps + 1e-9
     assert fast.mean() < slow.mean()
+
+
+def test_lean_follows_the_local_speed_of_a_profile() -> None:
+    """Slow on A1, fast on A3 (knots): each steady arc leans by eq. 5 at its own V."""
+    R, D = 3.0, 6.0
+    P = 2 * math.pi * R + 2 * D
+    a1 = math.pi * R
+    knots = [(0.0, 0.7), (a1 + 1.0, 0.7), (a1 + 3.0, 1.15), (P, 1.15)]
+    anim = walk(stadium(R, D, CCW), speed=knots, fps=30.0)
+    _, _, piece, t = stadium_geometry(anim.s, R, D, CCW)
+    for arc, V in ((0, 0.7), (2, 1.15)):
+        m = (piece == arc) & (t > 0.6) & (a1 - t > 0.6)
+        assert m.sum() > 100
+        np.testing.assert_allclose(anim.speed[m], V, atol=1e-12)
+        err = np.degrees(np.abs(anim.lean[m] - math.atan(V * V / (R * G))))
+        assert err.max() <= 0.01
+    assert check(anim).ok
