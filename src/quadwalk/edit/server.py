@@ -27,7 +27,7 @@ from typing import Any
 
 from flask import Flask, Response, jsonify, request, send_from_directory
 from werkzeug.exceptions import HTTPException, RequestEntityTooLarge
-from werkzeug.serving import BaseWSGIServer
+from werkzeug.serving import BaseWSGIServer, WSGIRequestHandler
 from werkzeug.serving import make_server as _werkzeug_server
 
 from quadwalk.errors import InputError
@@ -174,7 +174,7 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
     @app.get("/api/examples")
     def examples() -> Response:
         items = [{"name": n, "title": _example_doc(n).get("name", n)} for n in EXAMPLES]
-        return jsonify(examples=items)
+        return jsonify(examples=items, initial=None if initial is not None else "fig2")
 
     @app.get("/api/initial")
     def initial_doc() -> Response:
@@ -245,13 +245,26 @@ def load_initial(file: str | FilePath | None) -> dict[str, Any] | None:
     return json.loads(FilePath(file).read_text())
 
 
+class _Handler(WSGIRequestHandler):
+    """Logs only failed requests (the page makes one or two per edit)."""
+
+    def log_request(self, code: int | str = "-", size: int | str = "-") -> None:
+        if str(code).isdigit() and int(code) >= 400:
+            super().log_request(code, size)
+
+
 def make_server(
     file: str | FilePath | None = None, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT
 ) -> BaseWSGIServer:
     """A threaded HTTP server of the editor (``port`` 0: a free port); call ``serve_forever``."""
     app = create_app(load_initial(file))
+    import quadwalk.animate
+    import quadwalk.export.gltf
+    import quadwalk.metrics
+    import quadwalk.render.plots  # noqa: F401  (imported now: the first edit answers at once)
+
     try:
-        return _werkzeug_server(host, port, app, threaded=True)
+        return _werkzeug_server(host, port, app, threaded=True, request_handler=_Handler)
     except OSError as e:
         raise InputError(
             f"cannot listen on {host}:{port}: {e.strerror or e} (try --port)"

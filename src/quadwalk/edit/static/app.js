@@ -1,0 +1,802 @@
+// quadwalk editor: a 2D top view of the path graph (SVG) and a three.js view of
+// the dog walking it. All geometry and motion come from the API:
+//   POST /api/path -> segments, candidate tangents, senses
+//   POST /api/walk -> GLB of one lap (+ metrics in the X-Quadwalk-Check header)
+// window.quadwalkEditor exposes the state for tests and the curious.
+import * as THREE from "three";
+import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
+import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+
+const $ = (id) => document.getElementById(id);
+const SVGNS = "http://www.w3.org/2000/svg";
+const WALK_DEBOUNCE_MS = 350;
+
+// ---------------------------------------------------------------- state
+const state = {
+  doc: null, // the path graph document being edited (tangents + first_sense, no per-circle senses)
+  selected: null, // index of the selected circle
+  speed: 1.0,
+  gait: "walk",
+  size: 1.0,
+};
+const editor = (window.quadwalkEditor = {
+  ready: false, // true once the first dog has loaded in the 3D view
+  state,
+  path: null, // the last valid /api/path response
+  pathError: null, // the error of the current graph, if any (the last valid path stays drawn)
+  walkError: null,
+  check: null, // summary + metrics of the dog on screen
+  requests: [], // {method, url, status, ms} of every API call
+  scene: { loads: 0 },
+  dog: null, // [x, y] of the dog on the ground (our frame), updated every frame
+  edits: 0,
+});
+
+// ---------------------------------------------------------------- API
+async function api(url, body, { binary = false, signal } = {}) {
+  const t0 = performance.now();
+  const opts = body === undefined ? {} : {
+    method: "POST", body: JSON.stringify(body), headers: { "Content-Type": "application/json" }, signal,
+  };
+  const rec = { method: opts.method || "GET", url, status: 0, ms: 0 };
+  editor.requests.push(rec);
+  if (editor.requests.length > 200) editor.requests.shift();
+  const res = await fetch(url, opts);
+  rec.status = res.status;
+  rec.ms = Math.round(performance.now() - t0);
+  if (!res.ok) {
+    let msg = `HTTP ${res.status}`;
+    try { msg = (await res.json()).error || msg; } catch { /* not JSON */ }
+    const err = new Error(msg);
+    err.api = true;
+    throw err;
+  }
+  if (binary) return { data: await res.arrayBuffer(), headers: res.headers };
+  return res.json();
+}
+
+// ---------------------------------------------------------------- the document
+function normalise(doc) {
+  // Work on tangents + first_sense: drop per-circle senses (derive tangents from them if needed).
+  const circles = (doc.circles || []).map((c) => ({ center: [...c.center], radius: c.radius, sense: c.sense }));
+  const closed = !!doc.closed;
+  const m = closed ? circles.length : circles.length - 1;
+  let tangents = doc.tangents ? [...doc.tangents] : null;
+  if (!tangents) {
+    tangents = [];
+    for (let i = 0; i < m; i++) {
+      const a = circles[i].sense, b = circles[(i + 1) % circles.length].sense;
+      tangents.push(a === b ? "external" : "internal");
+    }
+  }
+  const first = doc.first_sense || circles[0]?.sense || "cw";
+  const out = { circles: circles.map(({ center, radius }) => ({ center, radius })), tangents, closed, first_sense: first };
+  if (doc.name) out.name = doc.name;
+  if (!closed && doc.start_angle !== undefined) out.start_angle = doc.start_angle;
+  if (!closed && doc.end_angle !== undefined) out.end_angle = doc.end_angle;
+  return out;
+}
+
+function setDoc(doc, { fit = true } = {}) {
+  state.doc = normalise(doc);
+  state.selected = null;
+  editor.path = null;
+  if (fit) fitView();
+  changed({ immediate: true });
+}
+
+const round = (v, d = 100) => Math.round(v * d) / d;
+const flip = (k) => (k === "internal" ? "external" : "internal");
+
+function senseOf(i) {
+  // travel sense of circle i from first_sense and the tangents (internal flips)
+  let s = state.doc.first_sense;
+  for (let k = 0; k < i; k++) if (state.doc.tangents[k] === "internal") s = s === "cw" ? "ccw" : "cw";
+  return s;
+}
+
+function addCircle(x, y) {
+  const d = state.doc, n = d.circles.length;
+  const r = state.selected !== null ? d.circles[state.selected].radius : medianRadius();
+  const c = { center: [round(x), round(y)], radius: r };
+  // insert where it lengthens the polygon of centres least (or after the selected circle)
+  let at;
+  if (state.selected !== null) at = state.selected + 1;
+  else {
+    const P = d.circles.map((q) => q.center), dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
+    let best = Infinity;
+    const m = d.closed ? n : n - 1;
+    for (let i = 0; i < m; i++) {
+      const a = P[i], b = P[(i + 1) % n], cost = dist(a, c.center) + dist(c.center, b) - dist(a, b);
+      if (cost < best) { best = cost; at = i + 1; }
+    }
+    if (!d.closed) {
+      if (dist(c.center, P[0]) < best) { best = dist(c.center, P[0]); at = 0; }
+      if (dist(c.center, P[n - 1]) < best) at = n;
+    }
+  }
+  // the old tangent into position `at` keeps its kind on the way in; the new one leaving is external
+  d.circles.splice(at, 0, c);
+  if (at === 0) d.tangents.splice(0, 0, "external");
+  else d.tangents.splice(at, 0, "external");
+  if (!d.closed && at === 0) delete d.start_angle;
+  if (!d.closed && at === n) delete d.end_angle;
+  state.selected = at;
+  changed();
+}
+
+function medianRadius() {
+  const r = state.doc.circles.map((c) => c.radius).sort((a, b) => a - b);
+  return r.length ? r[Math.floor(r.length / 2)] : 1;
+}
+
+function deleteCircle(i) {
+  const d = state.doc, n = d.circles.length;
+  if (n <= 2) return status("a path graph needs at least two circles", "error");
+  const newFirst = i === 0 ? senseOf(1) : d.first_sense;
+  if (d.closed) {
+    // tangents (i-1 -> i) and (i -> i+1) merge into one: internal iff exactly one was
+    const a = (i - 1 + n) % n, b = i;
+    const merged = (d.tangents[a] === "internal") !== (d.tangents[b] === "internal") ? "internal" : "external";
+    d.tangents[a] = merged;
+    d.tangents.splice(b, 1);
+    if (i === 0) { d.tangents.push(d.tangents.shift()); } // Cn -> new C1 is the last tangent
+  } else if (i === 0) {
+    d.tangents.shift(); delete d.start_angle;
+  } else if (i === n - 1) {
+    d.tangents.pop(); delete d.end_angle;
+  } else {
+    const merged = (d.tangents[i - 1] === "internal") !== (d.tangents[i] === "internal") ? "internal" : "external";
+    d.tangents.splice(i - 1, 2, merged);
+  }
+  d.circles.splice(i, 1);
+  d.first_sense = newFirst;
+  state.selected = null;
+  changed();
+}
+
+function toggleTangent(k) {
+  state.doc.tangents[k] = flip(state.doc.tangents[k]);
+  changed();
+}
+
+function setClosed(closed) {
+  const d = state.doc;
+  if (closed === d.closed) return;
+  if (closed) {
+    const odd = d.tangents.filter((t) => t === "internal").length % 2 === 1;
+    d.tangents.push(odd ? "internal" : "external"); // keep the number of internal tangents even
+    delete d.start_angle; delete d.end_angle;
+  } else d.tangents.pop();
+  d.closed = closed;
+  changed();
+}
+
+// ---------------------------------------------------------------- requests
+let pathSeq = 0, pathBusy = false, pathAgain = false;
+let walkSeq = 0, walkTimer = null, walkAbort = null;
+
+function changed({ immediate = false } = {}) {
+  editor.edits++;
+  requestPath();
+  clearTimeout(walkTimer);
+  walkTimer = setTimeout(requestWalk, immediate ? 0 : WALK_DEBOUNCE_MS);
+  render();
+  renderPanel();
+}
+
+async function requestPath() {
+  if (pathBusy) { pathAgain = true; return; } // one in flight at a time; the latest edit wins
+  pathBusy = true;
+  const seq = ++pathSeq;
+  try {
+    const res = await api("/api/path", state.doc);
+    if (seq === pathSeq) { editor.path = res; editor.pathError = null; }
+  } catch (e) {
+    if (seq === pathSeq) editor.pathError = e.message;
+  } finally {
+    pathBusy = false;
+    if (pathAgain) { pathAgain = false; requestPath(); } else { render(); renderStatus(); }
+  }
+}
+
+async function requestWalk() {
+  const seq = ++walkSeq;
+  if (walkAbort) walkAbort.abort();
+  walkAbort = new AbortController();
+  const body = { graph: state.doc, speed: state.speed, gait: state.gait, size: state.size };
+  $("loading").hidden = false;
+  renderStatus();
+  try {
+    const res = await api("/api/walk", body, { binary: true, signal: walkAbort.signal });
+    if (seq !== walkSeq) return;
+    editor.walkError = null;
+    const check = JSON.parse(res.headers.get("X-Quadwalk-Check") || "null");
+    await showDog(res.data, check);
+  } catch (e) {
+    if (e.name === "AbortError" || seq !== walkSeq) return;
+    editor.walkError = e.message;
+  } finally {
+    if (seq === walkSeq) { $("loading").hidden = true; renderStatus(); }
+  }
+}
+
+// ---------------------------------------------------------------- status line
+function status(msg, kind = "ok") {
+  const el = $("status-msg");
+  el.textContent = msg;
+  el.className = kind;
+}
+
+function renderStatus() {
+  const d = state.doc;
+  if (!d) return;
+  if (editor.pathError) status(editor.pathError, "error");
+  else if (editor.walkError) status(editor.walkError, "error");
+  else if (!$("loading").hidden) status("walking the dog…", "busy");
+  else if (editor.check) status(editor.check.report.ok ? "ok: the dog walks this path" : "the walk breaks a hard limit (see metrics)", editor.check.report.ok ? "ok" : "error");
+  const p = editor.path, c = editor.check;
+  const bits = [`${d.circles.length} circles`, d.closed ? "closed" : "open"];
+  if (p) bits.push(`${p.length.toFixed(2)} m`);
+  if (c) bits.push(`${c.gait} ${c.speed.toFixed(2)} m/s`, `lap ${c.duration.toFixed(1)} s`, `${c.frames} frames`);
+  $("status-info").textContent = bits.join(" · ");
+}
+
+// ---------------------------------------------------------------- 2D view
+const svg = $("editor");
+const view = { ox: 0, oy: 0, scale: 40, w: 600, h: 400 }; // screen = (ox + x*scale, oy - y*scale)
+const toScreen = (x, y) => [view.ox + x * view.scale, view.oy - y * view.scale];
+const toWorld = (sx, sy) => [(sx - view.ox) / view.scale, (view.oy - sy) / view.scale];
+
+function fitView() {
+  const d = state.doc;
+  if (!d || !d.circles.length) return;
+  let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+  for (const c of d.circles) {
+    x0 = Math.min(x0, c.center[0] - c.radius); x1 = Math.max(x1, c.center[0] + c.radius);
+    y0 = Math.min(y0, c.center[1] - c.radius); y1 = Math.max(y1, c.center[1] + c.radius);
+  }
+  const pad = 1.6, top = $("legend").offsetHeight + 14; // metres of margin; pixels kept for the legend
+  view.scale = Math.min(view.w / (x1 - x0 + 2 * pad), (view.h - top) / (y1 - y0 + 2 * pad));
+  view.ox = view.w / 2 - ((x0 + x1) / 2) * view.scale;
+  view.oy = top + (view.h - top) / 2 + ((y0 + y1) / 2) * view.scale;
+  render();
+}
+
+function el(tag, attrs, parent) {
+  const e = document.createElementNS(SVGNS, tag);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  if (parent) parent.appendChild(e);
+  return e;
+}
+
+function arcPoints(seg, step = 0.05) {
+  const [cx, cy] = seg.center, r = seg.radius;
+  const a0 = Math.atan2(seg.start[1] - cy, seg.start[0] - cx);
+  const n = Math.max(2, Math.ceil(Math.abs(seg.sweep) / step));
+  const pts = [];
+  for (let i = 0; i <= n; i++) {
+    const a = a0 + (seg.sweep * i) / n;
+    pts.push([cx + r * Math.cos(a), cy + r * Math.sin(a)]);
+  }
+  return pts;
+}
+
+const pointsAttr = (pts) => pts.map(([x, y]) => toScreen(x, y).map((v) => v.toFixed(1)).join(",")).join(" ");
+
+function arrowAt(g, x, y, heading, cls) {
+  const [sx, sy] = toScreen(x, y), a = (-heading * 180) / Math.PI;
+  el("path", { d: "M 6 0 L -4 -5 L -2 0 L -4 5 Z", class: cls, transform: `translate(${sx.toFixed(1)},${sy.toFixed(1)}) rotate(${a.toFixed(1)})` }, g);
+}
+
+function render() {
+  const d = state.doc;
+  if (!d) return;
+  svg.replaceChildren();
+  // grid
+  const g0 = el("g", {}, svg);
+  const [wx0, wy1] = toWorld(0, 0), [wx1, wy0] = toWorld(view.w, view.h);
+  const step = view.scale < 6 ? 5 : 1;
+  for (let x = Math.ceil(wx0 / step) * step; x <= wx1; x += step) {
+    const [sx] = toScreen(x, 0);
+    el("line", { x1: sx, x2: sx, y1: 0, y2: view.h, class: x === 0 ? "axis" : x % 5 === 0 ? "grid5" : "grid1" }, g0);
+  }
+  for (let y = Math.ceil(wy0 / step) * step; y <= wy1; y += step) {
+    const [, sy] = toScreen(0, y);
+    el("line", { x1: 0, x2: view.w, y1: sy, y2: sy, class: y === 0 ? "axis" : y % 5 === 0 ? "grid5" : "grid1" }, g0);
+  }
+  // candidate tangents
+  const p = editor.path;
+  const stale = !!editor.pathError;
+  if (p && !stale) {
+    const gc = el("g", {}, svg);
+    for (const [[x0, y0], [x1, y1]] of p.candidate_tangents) {
+      const [a, b] = toScreen(x0, y0), [c, e] = toScreen(x1, y1);
+      el("line", { x1: a, y1: b, x2: c, y2: e, class: "cand" }, gc);
+    }
+  }
+  // circles
+  const gcir = el("g", {}, svg);
+  d.circles.forEach((c, i) => {
+    const [sx, sy] = toScreen(...c.center), sel = i === state.selected;
+    el("circle", { cx: sx, cy: sy, r: Math.max(1, c.radius * view.scale), class: "circle" + (sel ? " sel" : "") + (i === hoverCircle ? " hover" : ""), "data-circle": i }, gcir);
+    el("circle", { cx: sx, cy: sy, r: 2, class: "centre" }, gcir);
+    const t = el("text", { x: sx, y: sy - 11, class: "cnum" + (sel ? " sel" : "") }, gcir);
+    t.textContent = `C${i + 1}`;
+    if (sel) {
+      const [hx, hy] = toScreen(c.center[0] + c.radius * Math.SQRT1_2, c.center[1] + c.radius * Math.SQRT1_2);
+      el("circle", { cx: hx, cy: hy, r: 5, class: "handle" }, gcir);
+    }
+  });
+  // the chosen path (the last valid one, grey and dashed while the graph is invalid)
+  if (p) {
+    const gp = el("g", { class: stale ? "stale" : "" }, svg);
+    const gl = el("g", {}, svg);
+    for (const seg of p.segments) {
+      const pts = seg.kind === "arc" ? arcPoints(seg) : [seg.start, seg.end];
+      el("polyline", { points: pointsAttr(pts), class: "path" + (stale ? " stale" : "") }, gp);
+      const mid = pts[Math.floor(pts.length / 2)];
+      let mx = mid[0], my = mid[1], heading = seg.start_heading;
+      if (seg.kind === "line") { mx = (seg.start[0] + seg.end[0]) / 2; my = (seg.start[1] + seg.end[1]) / 2; }
+      else heading = (seg.start_heading + seg.end_heading) / 2;
+      if (seg.length * view.scale > 30) arrowAt(gp, mx, my, heading, "arrow" + (stale ? " stale" : ""));
+      // label: outside the arc, to the left of a line
+      let [lx, ly] = toScreen(mx, my);
+      if (seg.kind === "arc") {
+        const [cx, cy] = toScreen(...seg.center), dx = lx - cx, dy = ly - cy, L = Math.hypot(dx, dy) || 1;
+        lx += (dx / L) * 13; ly += (dy / L) * 13;
+      } else {
+        lx -= Math.sin(heading) * 13; ly -= Math.cos(heading) * 13; // left of travel
+      }
+      const t = el("text", { x: lx.toFixed(1), y: ly.toFixed(1), class: "lab " + seg.kind }, gl);
+      t.textContent = seg.label;
+      if (seg.kind === "line") {
+        const k = parseInt(seg.label.slice(1), 10) / 2 - 1; // L(2i) leaves C_i: tangent i-1
+        const hit = el("polyline", { points: pointsAttr(pts), class: "hit", "data-tangent": k }, svg);
+        const tip = el("title", {}, hit);
+        tip.textContent = `${seg.label}: ${d.tangents[k]} tangent C${k + 1} → C${((k + 1) % d.circles.length) + 1} (click to switch)`;
+      }
+    }
+    if (!p.closed && p.segments.length) {
+      const [ax, ay] = toScreen(...p.segments[0].start);
+      el("circle", { cx: ax, cy: ay, r: 5, class: "endpoint" }, svg);
+      const last = p.segments[p.segments.length - 1];
+      const [bx, by] = toScreen(...last.end);
+      el("rect", { x: bx - 4.5, y: by - 4.5, width: 9, height: 9, class: "endpoint" }, svg);
+    }
+  }
+  // the dog, where the 3D view has it
+  dogDot = el("circle", { cx: -99, cy: -99, r: 6, class: "dog" }, svg);
+  placeDogDot();
+  // scale bar
+  const bar = niceLength(100 / view.scale);
+  const bx = view.w - 70 - bar * view.scale, by = view.h - 14;
+  el("line", { x1: bx, x2: bx + bar * view.scale, y1: by, y2: by, class: "scalebar" }, svg);
+  const st = el("text", { x: bx + (bar * view.scale) / 2 - 8, y: by - 5, class: "scaletext" }, svg);
+  st.textContent = `${bar} m`;
+}
+
+function niceLength(x) {
+  const p = 10 ** Math.floor(Math.log10(x)), m = x / p;
+  return (m < 2 ? 1 : m < 5 ? 2 : 5) * p;
+}
+
+let dogDot = null;
+function placeDogDot() {
+  if (!dogDot || !editor.dog) return;
+  const [sx, sy] = toScreen(...editor.dog);
+  dogDot.setAttribute("cx", sx.toFixed(1));
+  dogDot.setAttribute("cy", sy.toFixed(1));
+}
+
+// --- pointer interaction
+let drag = null, hoverCircle = null;
+
+function hitCircle(sx, sy) {
+  // {i, part: "rim"|"inside"} of the circle under the pointer, rims first
+  const d = state.doc;
+  let best = null;
+  d.circles.forEach((c, i) => {
+    const [cx, cy] = toScreen(...c.center), dist = Math.hypot(sx - cx, sy - cy), r = c.radius * view.scale;
+    const rim = Math.abs(dist - r);
+    const isSelHandle = i === state.selected && Math.hypot(sx - cx - r * Math.SQRT1_2, sy - cy + r * Math.SQRT1_2) < 8;
+    if (isSelHandle || (rim < 6 && r > 10)) {
+      if (!best || best.part !== "rim" || rim < best.score) best = { i, part: "rim", score: isSelHandle ? -1 : rim };
+    } else if (dist < r || dist < 8) {
+      if (!best || (best.part === "inside" && r < best.score)) best = { i, part: "inside", score: r };
+    }
+  });
+  return best;
+}
+
+function local(ev) {
+  const b = svg.getBoundingClientRect();
+  return [ev.clientX - b.left, ev.clientY - b.top];
+}
+
+svg.addEventListener("pointerdown", (ev) => {
+  if (!state.doc || ev.button > 0) return;
+  svg.focus();
+  const [sx, sy] = local(ev);
+  const tangent = ev.target.getAttribute && ev.target.getAttribute("data-tangent");
+  const hit = hitCircle(sx, sy);
+  if (hit) {
+    const c = state.doc.circles[hit.i];
+    drag = { mode: hit.part === "rim" ? "radius" : "move", i: hit.i, sx, sy, moved: false, c0: [...c.center] };
+  } else if (tangent !== null && tangent !== undefined) {
+    drag = { mode: "tangent", k: parseInt(tangent, 10), sx, sy, moved: false };
+  } else {
+    drag = { mode: "pan", sx, sy, ox: view.ox, oy: view.oy, moved: false };
+  }
+  svg.setPointerCapture(ev.pointerId);
+});
+
+svg.addEventListener("pointermove", (ev) => {
+  const [sx, sy] = local(ev);
+  const [wx, wy] = toWorld(sx, sy);
+  $("cursor").textContent = `x ${wx.toFixed(2)}  y ${wy.toFixed(2)} m`;
+  if (!drag) {
+    const hit = hitCircle(sx, sy);
+    const h = hit ? hit.i : null;
+    svg.style.cursor = hit ? (hit.part === "rim" ? "ew-resize" : "move") : "crosshair";
+    if (h !== hoverCircle) { hoverCircle = h; render(); }
+    return;
+  }
+  if (Math.hypot(sx - drag.sx, sy - drag.sy) > 3) drag.moved = true;
+  if (!drag.moved) return;
+  const c = drag.i !== undefined ? state.doc.circles[drag.i] : null;
+  if (drag.mode === "move") {
+    const [x0, y0] = toWorld(drag.sx, drag.sy);
+    c.center = [round(drag.c0[0] + wx - x0), round(drag.c0[1] + wy - y0)];
+    state.selected = drag.i;
+    changed();
+  } else if (drag.mode === "radius") {
+    c.radius = Math.max(0.05, round(Math.hypot(wx - c.center[0], wy - c.center[1])));
+    state.selected = drag.i;
+    changed();
+  } else if (drag.mode === "pan") {
+    view.ox = drag.ox + sx - drag.sx;
+    view.oy = drag.oy + sy - drag.sy;
+    render();
+  }
+});
+
+svg.addEventListener("pointerup", (ev) => {
+  if (!drag) return;
+  const [sx, sy] = local(ev);
+  const dr = drag;
+  drag = null;
+  if (dr.moved) return;
+  if (dr.mode === "move" || dr.mode === "radius") { state.selected = dr.i; render(); renderPanel(); }
+  else if (dr.mode === "tangent") toggleTangent(dr.k);
+  else if (dr.mode === "pan") {
+    if (state.selected !== null) { state.selected = null; render(); renderPanel(); return; } // first click deselects
+    addCircle(...toWorld(sx, sy));
+  }
+});
+
+svg.addEventListener("wheel", (ev) => {
+  ev.preventDefault();
+  const [sx, sy] = local(ev), [wx, wy] = toWorld(sx, sy);
+  view.scale = Math.min(400, Math.max(2, view.scale * Math.exp(-ev.deltaY * 0.0015)));
+  view.ox = sx - wx * view.scale;
+  view.oy = sy + wy * view.scale;
+  render();
+}, { passive: false });
+
+window.addEventListener("keydown", (ev) => {
+  if (ev.target instanceof HTMLInputElement || ev.target instanceof HTMLSelectElement) return;
+  if ((ev.key === "Delete" || ev.key === "Backspace") && state.selected !== null) { ev.preventDefault(); deleteCircle(state.selected); }
+  if (ev.key === "Escape") { state.selected = null; render(); renderPanel(); }
+});
+
+new ResizeObserver(() => {
+  const b = svg.getBoundingClientRect();
+  const first = view.w === 600 && view.h === 400;
+  view.w = b.width; view.h = b.height;
+  if (first) fitView(); else render();
+}).observe(svg);
+
+// ---------------------------------------------------------------- panel
+function renderPanel() {
+  const d = state.doc;
+  if (!d) return;
+  $("closed").checked = d.closed;
+  $("first-sense").value = d.first_sense;
+  const sel = state.selected, box = $("selection");
+  box.classList.toggle("none", sel === null);
+  if (sel === null) {
+    $("sel-name").textContent = "no circle selected";
+  } else {
+    const c = d.circles[sel];
+    $("sel-name").textContent = `C${sel + 1} (${senseOf(sel)})`;
+    for (const [id, v] of [["sel-x", c.center[0]], ["sel-y", c.center[1]], ["sel-r", c.radius]]) {
+      if (document.activeElement !== $(id)) $(id).value = v;
+    }
+  }
+  const box2 = $("tangents");
+  box2.replaceChildren();
+  const n = d.circles.length;
+  d.tangents.forEach((t, k) => {
+    const b = document.createElement("button");
+    b.className = `chip ${t}`;
+    b.dataset.tangent = k;
+    b.title = `L${2 * (k + 1)}: click to make it ${flip(t)}`;
+    b.innerHTML = `<b>L${2 * (k + 1)}</b> C${k + 1}→C${((k + 1) % n) + 1} ${t === "internal" ? "int" : "ext"}`;
+    b.addEventListener("click", () => toggleTangent(k));
+    box2.appendChild(b);
+  });
+}
+
+$("closed").addEventListener("change", (e) => setClosed(e.target.checked));
+$("first-sense").addEventListener("change", (e) => { state.doc.first_sense = e.target.value; changed(); });
+for (const [id, f] of [["sel-x", (c, v) => { c.center[0] = v; }], ["sel-y", (c, v) => { c.center[1] = v; }], ["sel-r", (c, v) => { c.radius = v; }]]) {
+  $(id).addEventListener("input", (e) => {
+    const v = parseFloat(e.target.value);
+    if (state.selected === null || !Number.isFinite(v)) return;
+    f(state.doc.circles[state.selected], v);
+    changed();
+  });
+}
+$("delete").addEventListener("click", () => { if (state.selected !== null) deleteCircle(state.selected); });
+$("fit").addEventListener("click", fitView);
+
+function slider(id, key, fmt) {
+  const input = $(id), out = $(`${id}-out`);
+  const show = () => { out.textContent = fmt(parseFloat(input.value)); };
+  input.addEventListener("input", () => { state[key] = parseFloat(input.value); show(); scheduleWalkOnly(); });
+  show();
+}
+function scheduleWalkOnly() {
+  clearTimeout(walkTimer);
+  walkTimer = setTimeout(requestWalk, WALK_DEBOUNCE_MS);
+}
+slider("speed", "speed", (v) => `${v.toFixed(2)} m/s`);
+slider("size", "size", (v) => v.toFixed(2));
+$("gait").addEventListener("change", (e) => { state.gait = e.target.value; scheduleWalkOnly(); });
+
+$("example").addEventListener("change", async (e) => {
+  if (!e.target.value) return;
+  try { setDoc(await api(`/api/example/${encodeURIComponent(e.target.value)}`)); } catch (err) { status(err.message, "error"); }
+});
+$("open-file").addEventListener("click", () => $("file-input").click());
+$("file-input").addEventListener("change", async (e) => {
+  const f = e.target.files[0];
+  if (!f) return;
+  try { setDoc(JSON.parse(await f.text())); $("example").value = ""; } catch (err) { status(`${f.name}: ${err.message}`, "error"); }
+  e.target.value = "";
+});
+$("download").addEventListener("click", async () => {
+  try {
+    const res = await fetch("/api/save", { method: "POST", body: JSON.stringify(state.doc), headers: { "Content-Type": "application/json" } });
+    if (!res.ok) throw new Error((await res.json()).error);
+    const url = URL.createObjectURL(await res.blob());
+    const a = Object.assign(document.createElement("a"), { href: url, download: "path-graph.json" });
+    document.body.appendChild(a); a.click(); a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 1000);
+    status("downloaded path-graph.json", "ok");
+  } catch (err) { status(`cannot save: ${err.message}`, "error"); }
+});
+
+// ---------------------------------------------------------------- 3D view
+const host = $("view");
+const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+renderer.shadowMap.enabled = true;
+renderer.shadowMap.type = THREE.PCFSoftShadowMap;
+renderer.toneMapping = THREE.ACESFilmicToneMapping;
+renderer.toneMappingExposure = 1.05;
+host.appendChild(renderer.domElement);
+
+const scene = new THREE.Scene();
+const sky = new THREE.Color(0xcfdbe6);
+scene.background = sky;
+scene.fog = new THREE.Fog(sky, 18, 60);
+scene.add(new THREE.HemisphereLight(0xf4f8ff, 0x7d7462, 1.5));
+const sun = new THREE.DirectionalLight(0xfff4e0, 2.6);
+sun.castShadow = true;
+sun.shadow.mapSize.set(2048, 2048);
+sun.shadow.bias = -0.0004;
+sun.shadow.normalBias = 0.02;
+for (const k of ["left", "bottom"]) sun.shadow.camera[k] = -3;
+for (const k of ["right", "top"]) sun.shadow.camera[k] = 3;
+sun.shadow.camera.near = 0.5; sun.shadow.camera.far = 20;
+scene.add(sun, sun.target);
+
+function groundTexture() {
+  const c = document.createElement("canvas");
+  c.width = c.height = 256;
+  const g = c.getContext("2d");
+  g.fillStyle = "#b7c4a0"; g.fillRect(0, 0, 256, 256);
+  g.fillStyle = "#b1bf9a"; g.fillRect(0, 0, 128, 128); g.fillRect(128, 128, 128, 128);
+  g.strokeStyle = "#9fae88"; g.lineWidth = 3; g.strokeRect(0, 0, 256, 256);
+  const t = new THREE.CanvasTexture(c);
+  t.wrapS = t.wrapT = THREE.RepeatWrapping;
+  t.repeat.set(100, 100); // 2 m tiles of 1 m checks on a 200 m plane
+  t.anisotropy = 8;
+  t.colorSpace = THREE.SRGBColorSpace;
+  return t;
+}
+const ground = new THREE.Mesh(new THREE.PlaneGeometry(200, 200), new THREE.MeshStandardMaterial({ map: groundTexture(), roughness: 1 }));
+ground.rotation.x = -Math.PI / 2;
+ground.receiveShadow = true;
+scene.add(ground);
+
+const camera = new THREE.PerspectiveCamera(40, 1, 0.05, 300);
+camera.position.set(3, 2.2, 4);
+const controls = new OrbitControls(camera, renderer.domElement);
+controls.enableDamping = true;
+controls.maxPolarAngle = Math.PI * 0.495;
+controls.minDistance = 0.8;
+controls.maxDistance = 60;
+controls.target.set(0, 0.4, 0);
+
+let model = null, mixer = null, action = null, rootBone = null, extras = null, playing = true;
+const loader = new GLTFLoader();
+const clock = new THREE.Clock();
+
+function ribbon(points, width, y, color) {
+  // a flat strip of `width` metres along a polyline on the ground (glTF frame)
+  const pos = [], idx = [];
+  for (let i = 0; i < points.length; i++) {
+    const a = points[Math.max(0, i - 1)], b = points[Math.min(points.length - 1, i + 1)];
+    let dx = b.x - a.x, dz = b.z - a.z;
+    const L = Math.hypot(dx, dz) || 1;
+    dx /= L; dz /= L;
+    pos.push(points[i].x - dz * width / 2, y, points[i].z + dx * width / 2, points[i].x + dz * width / 2, y, points[i].z - dx * width / 2);
+    if (i > 0) { const k = 2 * i; idx.push(k - 2, k - 1, k, k - 1, k + 1, k); }
+  }
+  const geo = new THREE.BufferGeometry();
+  geo.setAttribute("position", new THREE.Float32BufferAttribute(pos, 3));
+  geo.setIndex(idx);
+  geo.computeVertexNormals();
+  const m = new THREE.Mesh(geo, new THREE.MeshStandardMaterial({ color, roughness: 0.8, side: THREE.DoubleSide, polygonOffset: true, polygonOffsetFactor: -2 }));
+  m.receiveShadow = true;
+  return m;
+}
+
+function circleOutlines(doc) {
+  const g = new THREE.Group();
+  const mat = new THREE.LineBasicMaterial({ color: 0x4c6ef5, transparent: true, opacity: 0.45 });
+  for (const c of doc.circles) {
+    const pts = [];
+    for (let i = 0; i <= 96; i++) {
+      const a = (i / 96) * 2 * Math.PI;
+      pts.push(new THREE.Vector3(c.center[0] + c.radius * Math.cos(a), 0.004, -(c.center[1] + c.radius * Math.sin(a))));
+    }
+    g.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts), mat));
+  }
+  return g;
+}
+
+function disposeTree(obj) {
+  obj.traverse((o) => {
+    if (o.geometry) o.geometry.dispose();
+    if (o.material) for (const m of [].concat(o.material)) { if (m.map) m.map.dispose(); m.dispose(); }
+  });
+}
+
+function showDog(buffer, check) {
+  return new Promise((resolve, reject) => {
+    loader.parse(buffer, "", (gltf) => {
+      const frac = action && action.getClip().duration ? (action.time / action.getClip().duration) % 1 : 0;
+      if (model) { scene.remove(model); disposeTree(model); }
+      if (extras) { scene.remove(extras); disposeTree(extras); }
+      model = gltf.scene;
+      extras = new THREE.Group();
+      let skinned = null;
+      model.traverse((o) => {
+        if (o.isSkinnedMesh) { skinned = o; o.castShadow = true; o.frustumCulled = false; }
+        if (o.isLine) {
+          o.visible = false; // drawn as a ribbon instead
+          const a = o.geometry.attributes.position, pts = [];
+          o.updateWorldMatrix(true, false);
+          for (let i = 0; i < a.count; i++) pts.push(new THREE.Vector3().fromBufferAttribute(a, i).applyMatrix4(o.matrixWorld));
+          extras.add(ribbon(pts, 0.07, 0.003, 0xe8590c));
+        }
+      });
+      extras.add(circleOutlines(state.doc));
+      scene.add(model, extras);
+      rootBone = model.getObjectByName("spine_mid") || model.getObjectByName("root") || model;
+      mixer = new THREE.AnimationMixer(model);
+      const clip = gltf.animations[0];
+      action = mixer.clipAction(clip);
+      action.play();
+      action.time = frac * clip.duration;
+      action.paused = !playing;
+      mixer.update(0);
+      const first = !editor.ready;
+      if (first) placeCamera();
+      editor.check = check;
+      editor.scene = {
+        loads: editor.scene.loads + 1,
+        bones: skinned ? skinned.skeleton.bones.length : 0,
+        triangles: skinned ? skinned.geometry.index.count / 3 : 0,
+        tracks: clip.tracks.length,
+        duration: clip.duration,
+        bytes: buffer.byteLength,
+      };
+      editor.ready = true;
+      resolve();
+    }, (err) => reject(new Error(`cannot load the dog: ${err.message || err}`)));
+  });
+}
+
+const dogPos = new THREE.Vector3(), fwd = new THREE.Vector3();
+function placeCamera() {
+  // beside and a little ahead of the dog, looking at it
+  model.updateMatrixWorld(true);
+  rootBone.getWorldPosition(dogPos);
+  fwd.set(1, 0, 0).transformDirection(rootBone.matrixWorld).setY(0).normalize();
+  const left = new THREE.Vector3(0, 1, 0).cross(fwd).normalize();
+  controls.target.set(dogPos.x, 0.4, dogPos.z);
+  camera.position.copy(dogPos).addScaledVector(left, 3.2).addScaledVector(fwd, 1.6).setY(1.5);
+  controls.update();
+}
+
+function resize3d() {
+  const w = host.clientWidth, h = host.clientHeight;
+  renderer.setSize(w, h, false);
+  camera.aspect = w / Math.max(1, h);
+  camera.updateProjectionMatrix();
+}
+new ResizeObserver(resize3d).observe(host);
+
+const delta = new THREE.Vector3();
+function frame() {
+  const dt = Math.min(clock.getDelta(), 0.1);
+  if (mixer) mixer.update(dt);
+  if (model && rootBone) {
+    model.updateMatrixWorld(true);
+    rootBone.getWorldPosition(dogPos);
+    editor.dog = [dogPos.x, -dogPos.z];
+    placeDogDot();
+    if ($("follow").checked) {
+      // move camera and target with the dog: the user's orbit offset stays
+      delta.set(dogPos.x, 0.4, dogPos.z).sub(controls.target);
+      controls.target.add(delta);
+      camera.position.add(delta);
+    }
+    sun.position.set(dogPos.x + 2, 6, dogPos.z + 3);
+    sun.target.position.copy(dogPos);
+    renderHud();
+  }
+  controls.update();
+  renderer.render(scene, camera);
+  requestAnimationFrame(frame);
+}
+requestAnimationFrame(frame);
+
+let hudText = "";
+function renderHud() {
+  const c = editor.check;
+  if (!c || !action) return;
+  const t = action.time, s = (t / Math.max(c.duration, 1e-9)) * c.length;
+  const ok = c.report.ok;
+  const html = `<span class="big">${c.gait} · ${c.speed.toFixed(2)} m/s</span><br>` +
+    `t ${t.toFixed(1)} / ${c.duration.toFixed(1)} s · s ≈ ${s.toFixed(1)} m<br>` +
+    `metrics: <span class="${ok ? "ok" : "bad"}">${ok ? "all hard limits met" : "hard limit broken"}</span>`;
+  if (html !== hudText) { $("hud").innerHTML = html; hudText = html; }
+}
+
+$("play").addEventListener("click", () => {
+  playing = !playing;
+  if (action) action.paused = !playing;
+  $("play").textContent = playing ? "Pause" : "Play";
+});
+
+// ---------------------------------------------------------------- start
+(async function start() {
+  try {
+    const ex = await api("/api/examples");
+    for (const e of ex.examples) {
+      const o = document.createElement("option");
+      o.value = e.name; o.textContent = `${e.name} — ${e.title}`;
+      $("example").appendChild(o);
+    }
+    if (ex.initial) $("example").value = ex.initial;
+    setDoc(await api("/api/initial"));
+  } catch (e) {
+    status(`cannot start: ${e.message}`, "error");
+  }
+})();
