@@ -106,9 +106,9 @@ def plan_walk(
 ) -> Plan:
     """Timeline, footholds and path samples of one dog (no joint rotations yet)."""
     g = get_gait(gait)
-    sk = dog_skeleton(size)
-    if not (np.isfinite(laps) and laps > 0):
-        raise InputError(f"laps must be a positive number, got {laps}")
+    fps = _positive("fps", fps)
+    laps = _positive("laps", laps)
+    sk = dog_skeleton(_positive("size", size))
     if not path.closed and laps != 1:
         raise InputError("laps apply to closed path graphs only")
     distance = path.total_length * (laps if path.closed else 1.0)
@@ -165,6 +165,14 @@ def plan_walk(
         head_turn,
         tail_yaw,
     )
+
+
+def _positive(name: str, value: Any) -> float:
+    """A finite number > 0, or an InputError naming the parameter."""
+    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+    if not ok or not np.isfinite(value) or value <= 0:
+        raise InputError(f"{name} must be a positive number, got {value!r}")
+    return float(value)
 
 
 def _f32(q: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -72,11 +72,27 @@ def speed_profile(
     if isinstance(spec, SpeedProfile):
         return spec
     if callable(spec):
-        return spec
+        fn = spec
+
+        def broadcast(s: np.ndarray) -> np.ndarray:
+            # A function may answer one number for all s: a constant speed.
+            try:
+                return np.broadcast_to(np.asarray(fn(s), dtype=float), np.shape(s))
+            except (TypeError, ValueError) as e:
+                raise InputError(f"speed function must return m/s for an array of s: {e}") from None
+
+        return broadcast
+    if isinstance(spec, bool) or spec is None or isinstance(spec, str | bytes):
+        raise InputError(f"speed must be a number of m/s or (s, V) knots, got {spec!r}")
     if isinstance(spec, int | float | np.integer | np.floating):
         return SpeedProfile((0.0,), (float(spec),))
-    knots = list(spec)
-    return SpeedProfile(tuple(float(a) for a, _ in knots), tuple(float(b) for _, b in knots))
+    try:
+        knots = [(float(a), float(b)) for a, b in spec]
+    except (TypeError, ValueError):
+        raise InputError(
+            f"speed profile must be (s, V) pairs of numbers (metres, m/s), got {spec!r}"
+        ) from None
+    return SpeedProfile(tuple(a for a, _ in knots), tuple(b for _, b in knots))
 
 
 @dataclass(frozen=True, eq=False)
