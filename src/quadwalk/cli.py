@@ -213,14 +213,55 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    out = FilePath(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    graph = load_path_graph(example_file("fig2"))
-    path = build_path(graph)
-    print(path_summary(graph, path))
-    plot = out / "path.png"
-    plot_path_file(graph, path, plot)
-    print(f"wrote {plot}")
+    import time
+
+    from quadwalk.demo import run_demo
+
+    t0 = time.perf_counter()
+    res = run_demo(args.out)
+    print(f"\nmotion metrics (quadwalk check {args.out / 'fig2.npz'}):")
+    print(res.report.table())
+    steps = ", ".join(f"{k} {v:.1f}" for k, v in res.seconds.items() if v >= 0.5)
+    print(f"demo finished in {time.perf_counter() - t0:.1f} s ({steps} s); outputs in {args.out}/")
+    return 0
+
+
+def load_render_input(file: FilePath, fps: float | None) -> Any:
+    """An Animation from an .npz, or walked from a path graph .json."""
+    from quadwalk.animation import load_animation
+
+    if file.suffix.lower() == ".json":
+        from quadwalk.animate import walk
+
+        return walk(load_path_graph(file), fps=max(60.0, fps or 0.0))
+    if file.suffix.lower() != ".npz":
+        raise InputError(f"{file}: expected an animation .npz or a path graph .json")
+    return load_animation(file)
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from quadwalk.render.gl import parse_size
+    from quadwalk.render.video import output_format, render_file
+
+    out = FilePath(args.output)
+    output_format(out)  # refuse an unknown extension before any work
+    size = parse_size(args.size)
+    anim = load_render_input(args.file, args.fps)
+    r = render_file(anim, out, size=size, camera=args.camera, fps=args.fps, frame=args.frame)
+    print(
+        f"wrote {out}: {r.frames} frame{'s' if r.frames != 1 else ''} {size[0]}x{size[1]}"
+        f"{f' at {r.fps:g} fps' if r.frames > 1 else ''}, {args.camera} camera, "
+        f"{r.seconds:.1f} s"
+    )
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from quadwalk.render.plots import plot_animation
+
+    anim = load_render_input(args.file, None)
+    plot_animation(anim, args.kind, args.output)
+    print(f"wrote {args.output} ({args.kind})")
     return 0
 
 
@@ -356,6 +397,23 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--up", choices=["z", "y"], help="BVH up axis (default z, as quadwalk)")
     e.set_defaults(func=cmd_export)
 
+    from quadwalk.render.gl import CAMERAS
+    from quadwalk.render.plots import PLOT_KINDS
+
+    v = sub.add_parser("render", help="render an animation (or a path graph) to MP4/GIF/PNG")
+    v.add_argument("file", type=FilePath, help="animation .npz, or a path graph .json to walk")
+    v.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.mp4|gif|png")
+    v.add_argument("--camera", choices=CAMERAS, default="follow", help="default follow")
+    v.add_argument("--size", default="1280x720", help="WxH pixels (default 1280x720)")
+    v.add_argument("--fps", type=float, help="video frame rate (default 30 MP4, 15 GIF)")
+    v.add_argument("--frame", type=int, help="PNG: animation frame (default the middle)")
+    v.set_defaults(func=cmd_render)
+
+    pl = sub.add_parser("plot", help="plot an animation: path, footprints, gait, lean, stride")
+    pl.add_argument("file", type=FilePath, help="animation .npz, or a path graph .json to walk")
+    pl.add_argument("--kind", choices=PLOT_KINDS, default="path", help="default path")
+    pl.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.png|svg|pdf")
+    pl.set_defaults(func=cmd_plot)
     ed = sub.add_parser("edit", help="the browser editor: design a path graph, watch the dog walk")
     ed.add_argument("file", nargs="?", type=FilePath, help="path graph JSON to open (default fig2)")
     ed.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")

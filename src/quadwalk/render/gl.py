@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -89,7 +90,7 @@ vec3 shade(vec3 albedo, vec3 n, vec3 pos, float vis, float shine) {
     float d = length(u_eye - pos);
     float f = 1.0 - exp(-u_fog * d);
     c = mix(c, u_sky, clamp(f, 0.0, 1.0));
-    return pow(c / (1.0 + 0.15 * c), vec3(1.0 / 2.2));  // gentle tone map, gamma
+    return sqrt(c / (1.0 + 0.15 * c));  // gentle tone map, gamma 2
 }
 """
 
@@ -381,8 +382,8 @@ def _scene_path(anim: Animation) -> tuple[Any, Any] | None:
 
 def ribbon(
     points: NDArray, width: float, z: float, closed: bool, min_pixels: float = 1.5
-) -> NDArray[np.float32]:
-    """A flat band along a 2-D polyline at height z, as triangle vertices (N, 7).
+) -> tuple[NDArray[np.float32], NDArray[np.uint32]]:
+    """A flat band along a 2-D polyline at height z: vertices (2N, 7), triangles (T, 3).
 
     Each vertex is its centre-line point (3), unit sideways direction (2), half
     width (1, m) and the minimum on-screen width (1, pixels); the vertex shader
@@ -401,38 +402,52 @@ def ribbon(
     left = np.column_stack([centre, n, np.full(m, width / 2), np.full(m, min_pixels)])
     right = left.copy()
     right[:, 3:5] *= -1.0
-    a, b, c, e = left[:-1], right[:-1], left[1:], right[1:]
-    tris = np.concatenate([np.stack([a, b, c], 1), np.stack([c, b, e], 1)], axis=0)
-    return tris.reshape(-1, 7).astype(np.float32)
+    verts = np.empty((2 * m, 7))
+    verts[0::2], verts[1::2] = left, right
+    i = 2 * np.arange(m - 1)
+    tris = np.concatenate([np.stack([i, i + 1, i + 2], 1), np.stack([i + 2, i + 1, i + 3], 1)])
+    return verts.astype(np.float32), tris.astype(np.uint32)
 
 
-def path_triangles(anim: Animation) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-    """The path's thick line and its faint circles as ribbon vertices with colours.
+def path_triangles(
+    anim: Animation,
+) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.uint32]]:
+    """The path's thick line and its faint circles as ribbons.
 
-    Returns ribbon vertices (V, 7) (see :func:`ribbon`) and linear colours
-    (V, 3); V may be 0.
+    Returns ribbon vertices (V, 7) (see :func:`ribbon`), their linear colours
+    (V, 3) and triangles (T, 3); V may be 0. Circles come first, so the path is
+    drawn over them.
     """
     scene = _scene_path(anim)
     if scene is None:
-        return np.zeros((0, 7), np.float32), np.zeros((0, 3), np.float32)
+        return np.zeros((0, 7), np.float32), np.zeros((0, 3), np.float32), np.zeros((0, 3), "u4")
     graph, path = scene
     size = anim.skeleton.size
-    parts, cols = [], []
+    verts, cols, tris = [], [], []
+    base = 0
+
+    def add(v: NDArray, t: NDArray, colour: NDArray) -> None:
+        nonlocal base
+        verts.append(v)
+        tris.append(t + base)
+        cols.append(np.broadcast_to(colour, (len(v), 3)))
+        base += len(v)
+
     for c, r in zip(graph.centers, graph.radii, strict=True):
         n = int(np.clip(2 * np.pi * r / 0.04, 96, 2000))
         theta = np.linspace(0.0, 2 * np.pi, n + 1)[:-1]
         ring = c + r * np.column_stack([np.cos(theta), np.sin(theta)])
-        t = ribbon(ring, CIRCLE_WIDTH * size, 0.002, closed=True, min_pixels=1.3)
-        parts.append(t)
-        cols.append(np.broadcast_to(CIRCLE, (len(t), 3)))
+        add(*ribbon(ring, CIRCLE_WIDTH * size, 0.002, closed=True, min_pixels=1.3), CIRCLE)
     L = path.total_length
     s = np.linspace(0.0, L, max(2, int(np.ceil(L / 0.03)) + 1))
     if path.closed:
         s = s[:-1]
-    t = ribbon(path.evaluate(s).position, PATH_WIDTH * size, 0.004, path.closed, 2.0)
-    parts.append(t)
-    cols.append(np.broadcast_to(PATH, (len(t), 3)))
-    return np.concatenate(parts).astype(np.float32), np.concatenate(cols).astype(np.float32)
+    add(*ribbon(path.evaluate(s).position, PATH_WIDTH * size, 0.004, path.closed, 2.0), PATH)
+    return (
+        np.concatenate(verts).astype(np.float32),
+        np.concatenate(cols).astype(np.float32),
+        np.concatenate(tris).astype(np.uint32),
+    )
 
 
 def dog_mesh_for(sk: Skeleton) -> Any:
@@ -477,23 +492,42 @@ class Skin:
         w = np.asarray(mesh.weights, np.float64)
         w = w / np.maximum(w.sum(axis=1, keepdims=True), 1e-12)
         return cls(
-            positions=np.asarray(mesh.positions, np.float64),
-            normals=np.asarray(mesh.normals, np.float64),
+            positions=np.asarray(mesh.positions, np.float32),
+            normals=np.asarray(mesh.normals, np.float32),
             joints=np.asarray(mesh.joints).astype(np.intp),
             weights=w,
         )
+
+    @cached_property
+    def _blend(self) -> Any:
+        """Sparse (V, J) matrix of skin weights: blended matrices are one product."""
+        from scipy.sparse import csr_matrix
+
+        V = len(self.positions)
+        rows = np.repeat(np.arange(V), self.joints.shape[1])
+        J = int(self.joints.max()) + 1
+        W = csr_matrix(
+            (self.weights.ravel().astype(np.float32), (rows, self.joints.ravel())), shape=(V, J)
+        )
+        W.sum_duplicates()
+        return W
 
     def skin(self, bones: NDArray[np.float64]) -> NDArray[np.float32]:
         """Skinned vertices for skinning matrices ``bones`` (J, 4, 4).
 
         Returns (V, 6) float32: world position (m) and unit normal per vertex.
         """
-        B = bones[:, :3, :].astype(np.float32)  # (J, 3, 4)
-        M = np.einsum("vk,vkab->vab", self.weights.astype(np.float32), B[self.joints])
+        W = self._blend
+        B = np.ascontiguousarray(bones[: W.shape[1], :3, :], dtype=np.float32).reshape(-1, 12)
+        M = (W @ B).reshape(-1, 3, 4)  # blended 3x4 per vertex
+        p, n = self.positions, self.normals
         out = np.empty((len(M), 6), np.float32)
-        out[:, :3] = np.einsum("vab,vb->va", M[:, :, :3], self.positions) + M[:, :, 3]
-        n = np.einsum("vab,vb->va", M[:, :, :3], self.normals)
-        out[:, 3:] = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+        out[:, :3] = M[:, :, 3]
+        out[:, 3:] = 0.0
+        for c in range(3):
+            out[:, :3] += M[:, :, c] * p[:, c : c + 1]
+            out[:, 3:] += M[:, :, c] * n[:, c : c + 1]
+        out[:, 3:] /= np.maximum(np.linalg.norm(out[:, 3:], axis=1, keepdims=True), 1e-12)
         return out
 
 
@@ -648,11 +682,14 @@ class Renderer:
         self.ground_vbo = ctx.buffer(gdata.astype("f4").tobytes())
         glay = ("3f 4f 3f", "in_pos", "in_side", "in_color")
         self.ground_vao = ctx.vertex_array(self.ground_prog, [(self.ground_vbo, *glay)])
-        pos, col = path_triangles(self.anim)
+        pos, col, tri = path_triangles(self.anim)
         self.path_vao = None
         if len(pos):
             self.path_vbo = ctx.buffer(np.hstack([pos, col]).astype("f4").tobytes())
-            self.path_vao = ctx.vertex_array(self.ground_prog, [(self.path_vbo, *glay)])
+            self.path_ibo = ctx.buffer(tri.astype("u4").tobytes())
+            self.path_vao = ctx.vertex_array(
+                self.ground_prog, [(self.path_vbo, *glay)], self.path_ibo
+            )
 
         sun = np.array([-0.45, 0.55, 1.0])
         self.sun = sun / np.linalg.norm(sun)

@@ -14,11 +14,13 @@ in real time although GIF delays are whole centiseconds.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path as FilePath
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,9 +69,7 @@ class Progress:
         frac = done / self.total
         bar = "#" * int(28 * frac)
         rate = done / max(now - self.start, 1e-9)
-        self.stream.write(
-            f"\r{self.label} [{bar:<28}] {done}/{self.total} frames {rate:5.1f} fps"
-        )
+        self.stream.write(f"\r{self.label} [{bar:<28}] {done}/{self.total} frames {rate:5.1f} fps")
         self.stream.flush()
 
     def close(self) -> None:
@@ -104,6 +104,161 @@ def gif_delays_ms(n: int, fps: float) -> list[int]:
     return [int(x) * 10 for x in np.maximum(np.diff(cs), 1)]
 
 
+@dataclass(frozen=True)
+class VideoSpec:
+    """One video output: file (``.mp4``/``.gif``), size (W, H) px, frame rate."""
+
+    file: FilePath
+    size: tuple[int, int]
+    fps: float
+
+
+class _Mp4Writer:
+    """H.264 yuv420p through imageio-ffmpeg's ffmpeg binary."""
+
+    def __init__(self, tmp: FilePath, size: tuple[int, int], fps: float, crf: int) -> None:
+        import imageio_ffmpeg
+
+        self._gen = imageio_ffmpeg.write_frames(
+            str(tmp),
+            size,
+            fps=fps,
+            codec="libx264",
+            pix_fmt_in="rgb24",
+            pix_fmt_out="yuv420p",
+            quality=None,
+            macro_block_size=1,
+            ffmpeg_log_level="error",
+            output_params=["-crf", str(crf), "-preset", "veryfast", "-movflags", "+faststart"],
+        )
+        self._gen.send(None)
+
+    def send(self, img: NDArray[np.uint8]) -> None:
+        self._gen.send(np.ascontiguousarray(img))
+
+    def close(self) -> None:
+        self._gen.close()
+
+
+class _GifWriter:
+    """Pillow GIF on the first frame's palette, real-time per-frame delays."""
+
+    def __init__(self, tmp: FilePath, fps: float) -> None:
+        self.tmp, self.fps = tmp, fps
+        self.frames: list[Any] = []
+        self.palette: Any = None
+
+    def send(self, img: NDArray[np.uint8]) -> None:
+        from PIL import Image
+
+        im = Image.fromarray(img)
+        if self.palette is None:
+            self.palette = im.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+        self.frames.append(im.quantize(palette=self.palette, dither=Image.Dither.NONE))
+
+    def finish(self) -> None:
+        if not self.frames:
+            return
+        self.frames[0].save(
+            self.tmp,
+            format="GIF",
+            save_all=True,
+            append_images=self.frames[1:],
+            duration=gif_delays_ms(len(self.frames), self.fps),
+            loop=0,
+            optimize=False,
+        )
+
+    def close(self) -> None:
+        self.frames = []
+
+
+def _resize(img: NDArray[np.uint8], size: tuple[int, int]) -> NDArray[np.uint8]:
+    if (img.shape[1], img.shape[0]) == tuple(size):
+        return img
+    from PIL import Image
+
+    return np.asarray(Image.fromarray(img).resize(size, Image.Resampling.BOX))
+
+
+def render_videos(
+    anim: Animation,
+    specs: Sequence[VideoSpec],
+    *,
+    camera: str = "follow",
+    progress: bool = True,
+    crf: int = 21,
+) -> list[RenderResult]:
+    """Render several videos of ``anim`` in one pass over the frames.
+
+    Frames are rendered once, at the first spec's size and the highest frame
+    rate asked for; the other outputs get them downscaled (box filter, which
+    also antialiases) at their own rates. Sizes must share one aspect ratio.
+    Each file appears only when complete (all are written atomically).
+    """
+    if not specs:
+        return []
+    specs = [VideoSpec(FilePath(s.file), tuple(s.size), float(s.fps)) for s in specs]
+    for s in specs:
+        ext = output_format(s.file)
+        if ext not in VIDEO_FORMATS:
+            raise InputError(f"{s.file}: not a video format (use {', '.join(VIDEO_FORMATS)})")
+        w, h = s.size
+        if ext == ".mp4" and (w % 2 or h % 2):
+            raise InputError(f"MP4 (yuv420p) needs an even width and height, got {w}x{h}")
+        frame_indices(anim, s.fps)  # validates fps
+    base = specs[0].size
+    for s in specs[1:]:
+        if abs(s.size[0] * base[1] - s.size[1] * base[0]) > max(base):
+            raise InputError("videos rendered together must share one aspect ratio")
+    master_fps = max(s.fps for s in specs)
+    master = frame_indices(anim, master_fps)
+    # Output frame j of spec s shows master frame pick[s][j] (nearest in time).
+    picks = []
+    for s in specs:
+        n = len(frame_indices(anim, s.fps))
+        j = np.rint(np.arange(n) * master_fps / s.fps).astype(np.intp)
+        picks.append(np.clip(j, 0, len(master) - 1))
+    wanted = np.zeros(len(master), bool)
+    for p in picks:
+        wanted[p] = True
+    t0 = time.perf_counter()
+    name = ", ".join(s.file.name for s in specs)
+    bar = Progress(int(wanted.sum()), name) if progress else None
+    with contextlib.ExitStack() as stack:
+        r = stack.enter_context(Renderer(anim, base, camera))
+        writers: list[Any] = []
+        for s in specs:
+            tmp = stack.enter_context(atomic_path(s.file))
+            if output_format(s.file) == ".mp4":
+                wr: Any = _Mp4Writer(tmp, s.size, s.fps, crf)
+            else:
+                wr = _GifWriter(tmp, s.fps)
+            stack.callback(wr.close)
+            writers.append(wr)
+        # count[s][m]: how many output frames of spec s show master frame m
+        counts = [np.bincount(p, minlength=len(master)) for p in picks]
+        order = np.flatnonzero(wanted)
+        for done, (m, img) in enumerate(zip(order, r.frames(master[order]), strict=True), 1):
+            for s, wr, c in zip(specs, writers, counts, strict=True):
+                if c[m]:
+                    small = _resize(img, s.size)
+                    for _ in range(c[m]):
+                        wr.send(small)
+            if bar is not None:
+                bar.update(done)
+        for wr in writers:
+            if isinstance(wr, _GifWriter):
+                wr.finish()
+            wr.close()
+    if bar is not None:
+        bar.close()
+    dt = time.perf_counter() - t0
+    return [
+        RenderResult(s.file, len(p), s.fps, s.size, dt) for s, p in zip(specs, picks, strict=True)
+    ]
+
+
 def render_video(
     anim: Animation,
     out: str | FilePath,
@@ -111,7 +266,6 @@ def render_video(
     size: tuple[int, int] = (1280, 720),
     camera: str = "follow",
     fps: float | None = None,
-    frames: slice | None = None,
     progress: bool = True,
     crf: int = 21,
 ) -> RenderResult:
@@ -123,7 +277,6 @@ def render_video(
     camera : ``follow`` | ``top`` | ``fixed`` (see :mod:`quadwalk.render.gl`).
     fps : output frame rate; default 30 for MP4 and 15 for GIF, at most the
         animation's own.
-    frames : optional slice of the output frames (e.g. a short clip).
     progress : show a progress bar when stderr is a terminal.
     crf : x264 constant rate factor (lower is better quality, bigger file).
     """
@@ -133,75 +286,8 @@ def render_video(
         raise InputError(f"{out}: not a video format (use {', '.join(VIDEO_FORMATS)})")
     if fps is None:
         fps = min(DEFAULT_FPS[ext], anim.fps)
-    idx = frame_indices(anim, float(fps))
-    if frames is not None:
-        idx = idx[frames]
-        if len(idx) == 0:
-            raise InputError("the requested clip has no frames")
-    w, h = size
-    if ext == ".mp4" and (w % 2 or h % 2):
-        raise InputError(f"MP4 (yuv420p) needs an even width and height, got {w}x{h}")
-    t0 = time.perf_counter()
-    bar = Progress(len(idx), f"{out.name}") if progress else None
-    with Renderer(anim, size, camera) as r, atomic_path(out) as tmp:
-        if ext == ".mp4":
-            _write_mp4(r, idx, tmp, float(fps), crf, bar)
-        else:
-            _write_gif(r, idx, tmp, float(fps), bar)
-    if bar is not None:
-        bar.close()
-    return RenderResult(out, len(idx), float(fps), (w, h), time.perf_counter() - t0)
-
-
-def _write_mp4(
-    r: Renderer, idx: NDArray, tmp: FilePath, fps: float, crf: int, bar: Progress | None
-) -> None:
-    import imageio_ffmpeg
-
-    w, h = r.size
-    writer = imageio_ffmpeg.write_frames(
-        str(tmp),
-        (w, h),
-        fps=fps,
-        codec="libx264",
-        pix_fmt_in="rgb24",
-        pix_fmt_out="yuv420p",
-        quality=None,
-        macro_block_size=1,
-        ffmpeg_log_level="error",
-        output_params=["-crf", str(crf), "-preset", "veryfast", "-movflags", "+faststart"],
-    )
-    writer.send(None)
-    try:
-        for i, k in enumerate(idx, 1):
-            writer.send(np.ascontiguousarray(r.render(int(k))))
-            if bar is not None:
-                bar.update(i)
-    finally:
-        writer.close()
-
-
-def _write_gif(r: Renderer, idx: NDArray, tmp: FilePath, fps: float, bar: Progress | None) -> None:
-    from PIL import Image
-
-    frames: list[Image.Image] = []
-    palette: Image.Image | None = None
-    for i, k in enumerate(idx, 1):
-        im = Image.fromarray(r.render(int(k)))
-        if palette is None:
-            palette = im.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
-        frames.append(im.quantize(palette=palette, dither=Image.Dither.NONE))
-        if bar is not None:
-            bar.update(i)
-    frames[0].save(
-        tmp,
-        format="GIF",
-        save_all=True,
-        append_images=frames[1:],
-        duration=gif_delays_ms(len(frames), fps),
-        loop=0,
-        optimize=False,
-    )
+    spec = VideoSpec(out, size, float(fps))
+    return render_videos(anim, [spec], camera=camera, progress=progress, crf=crf)[0]
 
 
 def render_still(
