@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import socket
 from importlib import resources
 from pathlib import Path as FilePath
 from typing import Any
@@ -63,7 +64,7 @@ def _body() -> Any:
     if not raw:
         raise InputError("empty request body: expected a JSON object")
     try:
-        return json.loads(raw)
+        return json.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
         raise InputError("request body is not UTF-8 text") from None
     except json.JSONDecodeError as e:
@@ -264,7 +265,14 @@ def make_server(
     import quadwalk.render.plots  # noqa: F401  (imported now: the first edit answers at once)
 
     try:
+        if port:  # werkzeug exits the process on a busy port: find out first
+            family, kind, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+            with socket.socket(family, kind) as probe:
+                probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                probe.bind(address)
         return _werkzeug_server(host, port, app, threaded=True, request_handler=_Handler)
+    except socket.gaierror as e:
+        raise InputError(f"cannot listen on {host}:{port}: {e.strerror or e}") from None
     except OSError as e:
         raise InputError(
             f"cannot listen on {host}:{port}: {e.strerror or e} (try --port)"
