@@ -180,7 +180,7 @@ function changed({ immediate = false } = {}) {
   editor.edits++;
   requestPath();
   clearTimeout(walkTimer);
-  walkTimer = setTimeout(requestWalk, immediate ? 0 : WALK_DEBOUNCE_MS);
+  walkTimer = setTimeout(() => { walkTimer = null; requestWalk(); }, immediate ? 0 : WALK_DEBOUNCE_MS);
   render();
   renderPanel();
 }
@@ -549,7 +549,7 @@ function slider(id, key, fmt) {
 }
 function scheduleWalkOnly() {
   clearTimeout(walkTimer);
-  walkTimer = setTimeout(requestWalk, WALK_DEBOUNCE_MS);
+  walkTimer = setTimeout(() => { walkTimer = null; requestWalk(); }, WALK_DEBOUNCE_MS);
 }
 slider("speed", "speed", (v) => `${v.toFixed(2)} m/s`);
 slider("size", "size", (v) => v.toFixed(2));
@@ -784,6 +784,12 @@ $("play").addEventListener("click", () => {
   if (action) action.paused = !playing;
   $("play").textContent = playing ? "Pause" : "Play";
 });
+
+// ---------------------------------------------------------------- for tests and scripts
+editor.toScreen = (x, y) => toScreen(x, y); // world metres -> pixels in the SVG
+editor.busy = () => pathBusy || !$("loading").hidden || walkTimer !== null;
+editor.seek = (t) => { if (action) { action.time = t; mixer.update(0); } };
+editor.select = (i) => { state.selected = i; render(); renderPanel(); };
 
 // ---------------------------------------------------------------- start
 (async function start() {
