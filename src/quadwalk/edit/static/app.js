@@ -789,6 +789,7 @@ $("play").addEventListener("click", () => {
 editor.toScreen = (x, y) => toScreen(x, y); // world metres -> pixels in the SVG
 editor.busy = () => pathBusy || !$("loading").hidden || walkTimer !== null;
 editor.seek = (t) => { if (action) { action.time = t; mixer.update(0); } };
+editor.placeCamera = () => { if (model) placeCamera(); };
 editor.select = (i) => { state.selected = i; render(); renderPanel(); };
 
 // ---------------------------------------------------------------- start
