@@ -167,6 +167,20 @@ def test_an_invalid_radius_shows_the_library_message(page: Any) -> None:
     assert "ok" in page.locator("#status-msg").get_attribute("class")
 
 
+@pytest.mark.parametrize("i", [0, 4])
+def test_deleting_a_circle_keeps_the_others_senses(page: Any, i: int) -> None:
+    senses = editor(page, "e.path.senses")
+    n = len(senses)
+    editor(page, f"e.select({i})")
+    page.locator("#editor").focus()
+    page.keyboard.press("Delete")
+    settle(page)
+    assert editor(page, "e.state.doc.circles.length") == n - 1
+    assert editor(page, "e.pathError") is None
+    assert editor(page, "e.path.senses") == senses[:i] + senses[i + 1 :]
+    assert page.locator("#editor text.cnum").count() == n - 1
+
+
 def test_screenshot(page: Any, tmp_path: FilePath) -> None:
     png = tmp_path / "editor.png"
     page.screenshot(path=str(png))

@@ -140,7 +140,6 @@ function deleteCircle(i) {
     const merged = (d.tangents[a] === "internal") !== (d.tangents[b] === "internal") ? "internal" : "external";
     d.tangents[a] = merged;
     d.tangents.splice(b, 1);
-    if (i === 0) { d.tangents.push(d.tangents.shift()); } // Cn -> new C1 is the last tangent
   } else if (i === 0) {
     d.tangents.shift(); delete d.start_angle;
   } else if (i === n - 1) {
