@@ -18,7 +18,7 @@ from typing import Any
 from quadwalk.errors import InputError
 
 #: The demo's video settings (the GIF is every other MP4 frame at half size).
-MP4_SIZE = (960, 540)
+MP4_SIZE = (854, 480)
 MP4_FPS = 30.0
 GIF_SIZE = (480, 270)
 GIF_FPS = 15.0
