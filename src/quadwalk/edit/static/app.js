@@ -506,6 +506,7 @@ function renderPanel() {
   box.classList.toggle("none", sel === null);
   if (sel === null) {
     $("sel-name").textContent = "no circle selected";
+    for (const id of ["sel-x", "sel-y", "sel-r"]) $(id).value = "";
   } else {
     const c = d.circles[sel];
     $("sel-name").textContent = `C${sel + 1} (${senseOf(sel)})`;
