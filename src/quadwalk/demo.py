@@ -17,11 +17,12 @@ from typing import Any
 
 from quadwalk.errors import InputError
 
-#: The demo's video settings (the GIF is every other MP4 frame at half size).
+#: The demo's video settings (the GIF is every third MP4 frame at half size, so a
+#: whole lap stays a file one can mail).
 MP4_SIZE = (854, 480)
 MP4_FPS = 30.0
-GIF_SIZE = (480, 270)
-GIF_FPS = 15.0
+GIF_SIZE = (427, 240)
+GIF_FPS = 10.0
 
 
 @dataclass
