@@ -1,8 +1,10 @@
-"""Small helpers shared by every stage: atomic output files."""
+"""Small helpers shared by every stage: reading input files with clear errors,
+and atomic output files."""
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import tempfile
 from collections.abc import Iterator
@@ -73,3 +75,26 @@ def atomic_path(file: str | os.PathLike[str]) -> Iterator[Path]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def read_text(file: str | os.PathLike[str]) -> str:
+    """A UTF-8 text file's contents; a missing or unreadable file is an InputError."""
+    file = Path(file)
+    try:
+        return file.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{file}: no such file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{file}: cannot read: {e}") from None
+
+
+def parse_json(text: str) -> Any:
+    """Decode JSON text; malformed input is an InputError with line and column."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise InputError(f"malformed JSON at line {e.lineno}, column {e.colno}: {e.msg}") from None
+    except RecursionError:
+        raise InputError("malformed JSON: nested too deeply") from None
+    except ValueError as e:  # an integer literal longer than Python converts
+        raise InputError(f"malformed JSON: {e}") from None

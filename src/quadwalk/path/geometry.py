@@ -39,32 +39,6 @@ def perp(v: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.stack([-v[..., 1], v[..., 0]], axis=-1)
 
 
-def tangent_slack(
-    c_a: ArrayLike, r_a: ArrayLike, s_a: ArrayLike, c_b: ArrayLike, r_b: ArrayLike, s_b: ArrayLike
-) -> NDArray[np.float64]:
-    """``D^2 - k^2`` for directed circle pairs: >= 0 where the tangent exists.
-
-    Parameters
-    ----------
-    c_a, c_b : array, shape (..., 2)
-        Centres, metres.
-    r_a, r_b : array, shape (...)
-        Radii, metres.
-    s_a, s_b : array, shape (...)
-        Senses, +1 (ccw) or -1 (cw).
-
-    Returns
-    -------
-    slack : array, shape (...)
-        Square metres.
-    """
-    d = np.asarray(c_b, float) - np.asarray(c_a, float)
-    k = np.asarray(s_b, float) * np.asarray(r_b, float) - np.asarray(s_a, float) * np.asarray(
-        r_a, float
-    )
-    return np.einsum("...i,...i->...", d, d) - k * k
-
-
 def directed_tangents(
     c_a: ArrayLike, r_a: ArrayLike, s_a: ArrayLike, c_b: ArrayLike, r_b: ArrayLike, s_b: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:

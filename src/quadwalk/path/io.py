@@ -23,7 +23,7 @@ from typing import Any
 
 from quadwalk.errors import InputError
 from quadwalk.path.graph import CCW, CW, SENSE_NAMES, Circle, PathGraph, senses_from_tangents
-from quadwalk.util import atomic_write
+from quadwalk.util import atomic_write, parse_json, read_text
 
 _KEYS = {"circles", "tangents", "closed", "first_sense", "start_angle", "end_angle", "name"}
 _CIRCLE_KEYS = {"center", "radius", "sense"}
@@ -158,26 +158,12 @@ def path_graph_to_dict(graph: PathGraph) -> dict[str, Any]:
 
 def parse_path_graph(text: str) -> PathGraph:
     """Parse path graph JSON text; malformed JSON reports line and column."""
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputError(f"malformed JSON at line {e.lineno}, column {e.colno}: {e.msg}") from None
-    except RecursionError:
-        raise InputError("malformed JSON: nested too deeply") from None
-    except ValueError as e:  # an integer literal longer than Python converts
-        raise InputError(f"malformed JSON: {e}") from None
-    return path_graph_from_dict(data)
+    return path_graph_from_dict(parse_json(text))
 
 
 def load_path_graph(file: str | FilePath) -> PathGraph:
     """Read a path graph JSON file. Errors are prefixed with the file name."""
-    file = FilePath(file)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{file}: no such file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{file}: cannot read: {e}") from None
+    text = read_text(file)
     try:
         return parse_path_graph(text)
     except InputError as e:

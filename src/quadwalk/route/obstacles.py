@@ -38,6 +38,7 @@ from quadwalk.errors import InputError
 from quadwalk.path.geometry import directed_tangents
 from quadwalk.path.graph import Circle, PathGraph
 from quadwalk.route.chain import TWO_PI
+from quadwalk.util import parse_json, read_text
 
 #: Relative tolerance for grazing contact: touching an inflated obstacle is allowed.
 CONTACT_RTOL = 1e-9
@@ -142,23 +143,9 @@ def obstacles_from_json(data: Any) -> Obstacles:
 
 def load_obstacles(file: str | FilePath) -> Obstacles:
     """Read an obstacle JSON file; errors are prefixed with the file name."""
-    file = FilePath(file)
+    text = read_text(file)
     try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{file}: no such file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{file}: cannot read: {e}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputError(
-            f"{file}: malformed JSON at line {e.lineno}, column {e.colno}: {e.msg}"
-        ) from None
-    except RecursionError:
-        raise InputError(f"{file}: JSON nested too deeply") from None
-    try:
-        return obstacles_from_json(data)
+        return obstacles_from_json(parse_json(text))
     except InputError as e:
         raise InputError(f"{file}: {e}") from None
 
