@@ -166,7 +166,7 @@ def save_figure(fig: Figure, out: str | FilePath) -> None:
 
 #: Leg colours: left warm, right cool; fore legs darker than hind legs.
 LEG_COLORS = {"LF": "#c0392b", "RF": "#1f5fa8", "LH": "#f39c12", "RH": "#31b5c9"}
-PLOT_KINDS = ("path", "footprints", "gait", "lean", "stride")
+PLOT_KINDS = ("path", "footprints", "gait", "lean", "stride", "stick")
 G = 9.81
 
 
@@ -408,6 +408,11 @@ def plot_animation(anim: Animation, kind: str, out: str | FilePath) -> None:
         raise InputError(
             f"{out}: unknown figure format {out.suffix!r} (use {', '.join(FIGURE_FORMATS)})"
         )
+    if kind == "stick":
+        from quadwalk.render.stick import plot_stick_figures, stick_frames
+
+        save_figure(plot_stick_figures(anim, stick_frames(anim)), out)
+        return
     if kind == "path":
         ax = plot_path_with_footprints(anim)
     elif kind == "footprints":

@@ -89,3 +89,24 @@ def plot_stick_figures(anim: Animation, frames: Sequence[int]) -> Figure:
         fontsize=9,
     )
     return fig
+
+
+def stick_frames(anim: Animation, per_part: int = 3) -> list[int]:
+    """Frames worth showing: ``per_part`` across half a stride in the middle of
+    the longest straight stretch and of the tightest arc."""
+    k = np.abs(anim.curvature)
+    cycle = anim.fps / max(float(np.median(np.gradient(anim.phase))) * anim.fps, 1e-9)
+    step = max(1, round(cycle / (2 * per_part)))
+    parts = [k == 0]
+    if k.max() > 0:
+        parts.append(k == k.max())
+    picks: list[int] = []
+    for mask in parts:
+        idx = np.flatnonzero(mask)
+        if idx.size == 0:
+            continue
+        # The middle of the longest run of consecutive frames.
+        run = max(np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1), key=len)
+        mid = int(run[len(run) // 2])
+        picks += [min(anim.n_frames - 1, mid + i * step) for i in range(per_part)]
+    return picks
