@@ -16,7 +16,6 @@ aims at a point further ahead on the path, so it turns first.
 
 from __future__ import annotations
 
-import itertools
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -181,7 +180,7 @@ def _f32(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return q.astype(np.float32).astype(np.float64)
 
 
-_CHUNK = 16384  # frames posed at a time: bounds memory and stays cache-friendly
+_CHUNK = 4096  # frames posed at a time: bounds memory and stays cache-friendly
 
 
 def _pose(
@@ -189,44 +188,40 @@ def _pose(
 ) -> tuple[list[NDArray[np.float32]], list[NDArray[np.float64]]]:
     """Joint rotations and leg reach ratios of every frame of every plan, in one batch.
 
-    The frames of all plans are concatenated and posed together, a chunk of
-    frames at a time. Returns, per plan, local rotations (F, J, 4) float32
-    and each leg's reach ratio (F, 4): the span of its two-link part over the
-    links' length.
+    The frames of all plans are cut into chunks that the same array code
+    poses, on as many threads as there are cores (numpy releases the GIL in
+    its loops); each chunk writes only its own rows. Returns, per plan, local
+    rotations (F, J, 4) float32 and each leg's reach ratio (F, 4): the span
+    of its two-link part over the links' length.
     """
-    cat = np.concatenate
-    x = {
-        "heading": cat([p.heading for p in plans]),
-        "lean": cat([p.lean for p in plans]),
-        "phase": cat([p.timeline.phase for p in plans]),
-        "spine": cat([p.spine_yaw for p in plans]),
-        "head": cat([p.head_turn for p in plans]),
-        "tail": cat([p.tail_yaw for p in plans]),
-        "size": cat([np.full(len(p.heading), p.skeleton.size) for p in plans]),
-        "target": cat([p.feet.position for p in plans]),
-        "fold": cat([np.sin(np.pi * p.feet.swing) ** 2 for p in plans]),
-        "root_pos": cat([root_position(p) for p in plans]),
-    }
     sk = plans[0].skeleton
-    N = len(x["heading"])
-    Q32 = np.empty((N, len(sk), 4), np.float32)
-    ratio = np.empty((N, 4))
+    Q32 = [np.empty((len(p.heading), len(sk), 4), np.float32) for p in plans]
+    ratio = [np.empty((len(p.heading), 4)) for p in plans]
+    tasks = [(i, a) for i, p in enumerate(plans) for a in range(0, len(p.heading), _CHUNK)]
 
-    def pose_chunk(a: int) -> None:
-        part = {k: v[a : a + _CHUNK] for k, v in x.items()}
-        Q32[a : a + _CHUNK], ratio[a : a + _CHUNK] = _pose_arrays(part, sk)
+    def pose_chunk(task: tuple[int, int]) -> None:
+        i, a = task
+        p, b = plans[i], slice(a, a + _CHUNK)
+        part = {
+            "heading": p.heading[b],
+            "lean": p.lean[b],
+            "phase": p.timeline.phase[b],
+            "spine": p.spine_yaw[b],
+            "head": p.head_turn[b],
+            "tail": p.tail_yaw[b],
+            "size": np.full(len(p.heading[b]), p.skeleton.size),
+            "target": p.feet.position[b],
+            "fold": np.sin(np.pi * p.feet.swing[b]) ** 2,
+            "root_pos": root_position(p, b),
+        }
+        Q32[i][b], ratio[i][b] = _pose_arrays(part, sk)
 
-    # numpy releases the GIL inside its array loops, so chunks pose in
-    # parallel on threads; each writes only its own rows.
-    starts = range(0, N, _CHUNK)
-    if len(starts) > 1:
-        with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
-            list(pool.map(pose_chunk, starts))
+    if len(tasks) > 1:
+        with ThreadPoolExecutor(max_workers=min(len(tasks), os.cpu_count() or 1)) as pool:
+            list(pool.map(pose_chunk, tasks))
     else:
-        pose_chunk(0)
-    bounds = np.cumsum([0] + [len(p.heading) for p in plans])
-    pairs = list(itertools.pairwise(bounds))
-    return [Q32[a:b] for a, b in pairs], [ratio[a:b] for a, b in pairs]
+        pose_chunk(tasks[0])
+    return Q32, ratio
 
 
 def _pose_arrays(
@@ -304,11 +299,11 @@ def _pose_arrays(
     return Q.astype(np.float32), ratio
 
 
-def root_position(plan: Plan) -> NDArray[np.float64]:
-    """World root position: on the path, raised by the bob, shape (F, 3)."""
+def root_position(plan: Plan, frames: slice = slice(None)) -> NDArray[np.float64]:
+    """World root position of ``frames``: on the path, raised by the bob, shape (F, 3)."""
     amp = BOB.get(plan.gait.name, 0.01) * plan.skeleton.size
-    z = bob(plan.timeline.phase, amp)
-    return np.column_stack([plan.position, z])
+    z = bob(plan.timeline.phase[frames], amp)
+    return np.column_stack([plan.position[frames], z])
 
 
 def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
