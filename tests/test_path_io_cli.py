@@ -503,7 +503,7 @@ def test_subprocess_geometric_error_writes_no_plot(tmp_path: FilePath) -> None:
     )
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.splitlines() == [
-        "quadwalk: error: C3 and C4 overlap: no internal tangent between them "
+        f"quadwalk: error: {f}: C3 and C4 overlap: no internal tangent between them "
         "(centres 1.5 m apart, radii sum to 2 m)"
     ]
     assert not (tmp_path / "p.png").exists()

@@ -24,6 +24,15 @@ from quadwalk.path.graph import SENSE_NAMES
 from quadwalk.util import atomic_write
 
 
+def read_path_file(file: FilePath) -> tuple[PathGraph, Path]:
+    """Load a path graph file and build its path; every error names the file."""
+    graph = load_path_graph(file)
+    try:
+        return graph, build_path(graph)
+    except InputError as e:
+        raise InputError(f"{file}: {e}") from None
+
+
 def example_file(name: str) -> FilePath:
     """Path of a bundled example graph, e.g. ``example_file("fig2")``."""
     return FilePath(str(resources.files("quadwalk") / "examples" / f"{name}.json"))
@@ -122,8 +131,7 @@ def plot_path_file(graph: PathGraph, path: Path, out: FilePath) -> None:
 
 
 def cmd_path(args: argparse.Namespace) -> int:
-    graph = load_path_graph(args.file)
-    path = build_path(graph)
+    graph, path = read_path_file(args.file)
     if args.plot:
         plot_path_file(graph, path, args.plot)
     if args.samples:
@@ -166,7 +174,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     out = FilePath(args.output)
     if out.suffix.lower() != ".npz":
         raise InputError(f"{out}: the animation is written as .npz, got {out.suffix!r}")
-    graph = load_path_graph(args.file)
+    graph, _ = read_path_file(args.file)
     anim = walk(
         graph, speed=args.speed, gait=args.gait, fps=args.fps, laps=args.laps, size=args.size
     )
@@ -233,7 +241,7 @@ def load_render_input(file: FilePath, fps: float | None) -> Any:
     if file.suffix.lower() == ".json":
         from quadwalk.animate import walk
 
-        return walk(load_path_graph(file), fps=max(60.0, fps or 0.0))
+        return walk(read_path_file(file)[0], fps=max(60.0, fps or 0.0))
     if file.suffix.lower() != ".npz":
         raise InputError(f"{file}: expected an animation .npz or a path graph .json")
     return load_animation(file)
@@ -317,7 +325,11 @@ def cmd_edit(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="quadwalk", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        prog="quadwalk",
+        description="Walk a procedural 3D dog along a path graph: numbered circles on the "
+        "ground joined by common internal or external tangents.",
+    )
     sub = p.add_subparsers(dest="command", required=True)
 
     d = sub.add_parser("demo", help="run the main job on the bundled Fig. 2 path graph")
@@ -409,7 +421,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--frame", type=int, help="PNG: animation frame (default the middle)")
     v.set_defaults(func=cmd_render)
 
-    pl = sub.add_parser("plot", help="plot an animation: path, footprints, gait, lean, stride")
+    pl = sub.add_parser(
+        "plot", help="plot an animation: path, footprints, gait, lean, stride, stick"
+    )
     pl.add_argument("file", type=FilePath, help="animation .npz, or a path graph .json to walk")
     pl.add_argument("--kind", choices=PLOT_KINDS, default="path", help="default path")
     pl.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.png|svg|pdf")
