@@ -172,9 +172,9 @@ def senses_from_tangents(
     """Propagate C1's sense along the tangent kinds (internal flips, external keeps)."""
     expected = n if closed else n - 1
     if len(tangents) != expected:
-        kind = "closed" if closed else "open"
+        kind = "a closed" if closed else "an open"
         raise InputError(
-            f"tangents: a {kind} graph of {n} circles needs {expected} entries, got {len(tangents)}"
+            f"tangents: {kind} graph of {n} circles needs {expected} entries, got {len(tangents)}"
         )
     for i, t in enumerate(tangents):
         if t not in TANGENT_KINDS:
