@@ -507,3 +507,15 @@ def test_subprocess_geometric_error_writes_no_plot(tmp_path: FilePath) -> None:
         "(centres 1.5 m apart, radii sum to 2 m)"
     ]
     assert not (tmp_path / "p.png").exists()
+
+
+def test_samples_step_too_small_is_refused_before_writing(
+    tmp_path: FilePath, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "s.csv"
+    code, _, err = run(
+        capsys, "path", str(EXAMPLES["fig2"]), "--samples", str(out), "--step", "1e-9"
+    )
+    assert code == 2
+    assert err.count("\n") == 1 and "would write 6.26e+10 samples" in err
+    assert not out.exists()
