@@ -514,7 +514,7 @@ def test_samples_step_too_small_is_refused_before_writing(
 ) -> None:
     out = tmp_path / "s.csv"
     code, _, err = run(
-        capsys, "path", str(EXAMPLES["fig2"]), "--samples", str(out), "--step", "1e-9"
+        capsys, "path", str(EXAMPLES / "fig2.json"), "--samples", str(out), "--step", "1e-9"
     )
     assert code == 2
     assert err.count("\n") == 1 and "would write 6.26e+10 samples" in err
