@@ -20,6 +20,10 @@ Cameras (:data:`CAMERAS`):
     north (+y) up: the path around the dog reads like the plot.
 ``fixed``
     A stationary elevated view of the whole path graph.
+
+:func:`frame_camera` (or :meth:`Renderer.camera`) tells the camera of a frame
+(eye, target, up, vertical field of view, clip distances), so another viewer
+can be put in exactly the same place.
 """
 
 from __future__ import annotations
@@ -308,6 +312,41 @@ class CameraTrack:
     up: NDArray[np.float64]
     fov: float
     far: float
+
+
+@dataclass(frozen=True)
+class FrameCamera:
+    """The camera of one rendered frame, in quadwalk's Z-up world (metres).
+
+    ``eye``, ``target`` and ``up`` are (3,) vectors, ``fov`` the vertical field
+    of view in radians, ``near`` and ``far`` the clip distances. The frame's
+    view is :func:`look_at` ``(eye, target, up)`` and its projection
+    :func:`perspective` ``(fov, width / height, near, far)``.
+    """
+
+    eye: NDArray[np.float64]
+    target: NDArray[np.float64]
+    up: NDArray[np.float64]
+    fov: float
+    near: float
+    far: float
+
+
+def frame_camera(anim: Animation, k: int, camera: str = "follow") -> FrameCamera:
+    """The camera :class:`Renderer` uses for frame ``k`` of ``anim`` with ``camera``."""
+    return _frame_camera(camera_track(anim, camera), anim.skeleton.size, k)
+
+
+def _frame_camera(tr: CameraTrack, size: float, k: int) -> FrameCamera:
+    near = 0.05 * size if tr.far < 100 else tr.far / 2000
+    return FrameCamera(
+        eye=np.array(tr.eye[k], float),
+        target=np.array(tr.target[k], float),
+        up=np.array(tr.up, float),
+        fov=float(tr.fov),
+        near=float(near),
+        far=float(tr.far),
+    )
 
 
 def root_heading(anim: Animation) -> NDArray[np.float64]:
@@ -712,6 +751,10 @@ class Renderer:
         else:
             prog[name].value = tuple(float(x) for x in np.ravel(value))
 
+    def camera(self, k: int) -> FrameCamera:
+        """The camera of frame ``k`` (see :func:`frame_camera`)."""
+        return _frame_camera(self.track, self.anim.skeleton.size, int(k))
+
     def render(self, k: int) -> NDArray[np.uint8]:
         """Frame ``k`` as an (H, W, 3) uint8 sRGB image, row 0 at the top."""
         slot = self.slots[0]
@@ -760,9 +803,9 @@ class Renderer:
         ctx.polygon_offset = (0.0, 0.0)
         ctx.cull_face = "back"
 
-        view = look_at(tr.eye[k], tr.target[k], tr.up)
-        near = 0.05 * size if tr.far < 100 else tr.far / 2000
-        proj = perspective(tr.fov, w / h, near, tr.far)
+        cam = self.camera(k)
+        view = look_at(cam.eye, cam.target, cam.up)
+        proj = perspective(cam.fov, w / h, cam.near, cam.far)
         vp = proj @ view
         fog = 0.012 / size if tr.far < 100 else 0.0
         slot.fbo_ms.use()
@@ -772,7 +815,7 @@ class Renderer:
         for prog in (self.dog_prog, self.ground_prog):
             self._set(prog, "u_vp", _gl(vp))
             self._set(prog, "u_light_vp", _gl(light_vp))
-            self._set(prog, "u_eye", tr.eye[k])
+            self._set(prog, "u_eye", cam.eye)
             self._set(prog, "u_fog", fog)
         self._set(self.ground_prog, "u_viewport", (float(w), float(h)))
         self._set(self.ground_prog, "u_grid", 1.0)
