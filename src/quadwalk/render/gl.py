@@ -15,6 +15,9 @@ Cameras (:data:`CAMERAS`):
     3/4 view from the dog's front left, trailing its smoothed position and
     heading (Gaussian smoothing over about half a second), so turns swing the
     view gently instead of jerking it.
+``chase``
+    From behind and a little above the dog, looking along its smoothed
+    heading: the view that shows the lean into a turn best.
 ``top``
     Straight down from 5 m (times the dog's size) over the smoothed position,
     north (+y) up: the path around the dog reads like the plot.
@@ -40,7 +43,7 @@ from quadwalk.animation import Animation
 from quadwalk.body.skeleton import Skeleton
 from quadwalk.errors import InputError
 
-CAMERAS = ("follow", "top", "fixed")
+CAMERAS = ("follow", "chase", "top", "fixed")
 SHADOW_SIZE = 1024
 
 #: Linear-RGB colours of the scene.
@@ -389,6 +392,12 @@ def camera_track(anim: Animation, mode: str = "follow") -> CameraTrack:
             [dist * np.cos(az), dist * np.sin(az), np.full(F, 0.95 * size)]
         )
         return CameraTrack(eye, target, np.array([0.0, 0.0, 1.0]), np.radians(38.0), 80.0)
+    if mode == "chase":
+        h = gaussian_filter1d(root_heading(anim), 0.6 * fps, mode="nearest")
+        u = np.column_stack([np.cos(h), np.sin(h)])
+        target = np.column_stack([pos + 0.6 * size * u, np.full(F, 0.30 * size)])
+        eye = np.column_stack([pos - 2.0 * size * u, np.full(F, 0.75 * size)])
+        return CameraTrack(eye, target, np.array([0.0, 0.0, 1.0]), np.radians(40.0), 80.0)
     if mode == "top":
         target = np.column_stack([pos, np.zeros(F)])
         eye = target + np.array([0.0, 0.0, 5.0 * size])
