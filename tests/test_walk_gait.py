@@ -122,7 +122,7 @@ def test_zero_slide_and_stance_on_the_ground(graph: str, gait: str) -> None:
 @pytest.mark.parametrize("gait", ["walk", "trot", "pace"])
 def test_duty_factor_and_phase_offsets_measured(gait: str) -> None:
     fps, V = 120.0, SPEED[gait]
-    anim = walk(line_graph(8.0), speed=V, gait=gait, fps=fps)
+    anim = walk(line_graph(8.0), speed=V, gait=gait, fps=fps, start_stop=False)
     T = float(stride(V, gait)) / V
     beta = DUTY[gait]
     tol = 1.5 / fps  # events are known to a frame
@@ -164,7 +164,7 @@ def test_walk_touchdown_order_is_lateral_sequence() -> None:
 
 @pytest.mark.parametrize("name", ["fig2", "figure8", "open"])
 def test_walk_always_has_at_least_two_feet_down(name: str) -> None:
-    anim = walk(example(name), speed=1.0, fps=30.0)
+    anim = walk(example(name), speed=1.0, fps=30.0, start_stop=False)
     n = anim.contact.sum(axis=1)
     # beta = 0.70 with four legs a quarter apart: 2 or 3 feet, never fewer.
     assert n.min() == 2
@@ -186,7 +186,7 @@ def test_stride_frequency_rises_with_speed(gait: str) -> None:
     speeds = (0.5, 0.8, 1.1) if gait == "walk" else (1.2, 1.6, 2.0)
     freq = []
     for V in speeds:
-        anim = walk(line_graph(6.0), speed=V, gait=gait, fps=fps)
+        anim = walk(line_graph(6.0), speed=V, gait=gait, fps=fps, start_stop=False)
         td = touchdowns(anim.contact, 2)
         f = 1.0 / (np.diff(td).mean() / fps)
         # Alexander & Jayes: f = V / lambda(V), rising as V^0.4.

@@ -245,7 +245,7 @@ def test_bad_parameters_are_input_errors(kwargs, word) -> None:
 @pytest.mark.parametrize("V", [np.float32(0.75), np.int64(1), np.float64(0.75)])
 def test_numpy_scalar_speeds_are_constant_speeds(V) -> None:
     # np.float32 / np.int64 speeds used to raise TypeError ("not iterable").
-    anim = walk(example("open"), speed=V, fps=10.0)
+    anim = walk(example("open"), speed=V, fps=10.0, start_stop=False)
     np.testing.assert_allclose(anim.speed, float(V))
     with pytest.raises(InputError, match="speed"):
         walk(example("open"), speed=type(V)(0))

@@ -322,7 +322,7 @@ def profile_values(name, s):
 @pytest.mark.parametrize("name", list(PROFILES))
 def test_speed_profile_time_phase_and_no_foot_jump(name: str) -> None:
     L, fps, beta = 6.0, 60.0, 0.70
-    anim = walk(line_graph(L), speed=PROFILES[name], fps=fps)
+    anim = walk(line_graph(L), speed=PROFILES[name], fps=fps, start_stop=False)
     # Independent integrals on a fine grid: t(s) = int ds / V, phi(s) = int ds / lambda(V).
     sg = np.linspace(0.0, L, 60001)
     Vg = profile_values(name, sg)
@@ -367,7 +367,7 @@ def test_stride_frequency_follows_the_local_speed() -> None:
     at the Alexander-Jayes frequency V / lambda(V)."""
     fps = 120.0
     knots = [(0.0, 0.6), (3.0, 0.6), (3.2, 1.1), (7.0, 1.1)]
-    anim = walk(line_graph(7.0), speed=knots, fps=fps)
+    anim = walk(line_graph(7.0), speed=knots, fps=fps, start_stop=False)
     c = anim.contact[:, 2].astype(int)  # LH
     td = np.flatnonzero(np.diff(c) == 1) + 1
     s_td = anim.s[td]

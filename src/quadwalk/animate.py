@@ -58,6 +58,10 @@ FOOTPRINT_X = np.array([0.29, 0.29, -0.28, -0.28])
 FOOTPRINT_Y = np.array([0.055, -0.055, 0.06, -0.06])
 HIP_HEIGHT = 0.37  # standing hip joint height, size 1, metres (for stride length)
 CLEARANCE = 0.06  # peak swing height, size 1, metres
+# Standing start and stop (open paths): the body speeds up and slows down at
+# this rate, from and to a slow stepping pace at which the legs settle.
+ACCELERATION = 1.0  # m/s^2
+STANDING_SPEED = 0.1  # m/s at size 1 (x sqrt(size))
 BOB = {"walk": 0.008, "trot": 0.014, "pace": 0.012}  # amplitude, size 1, metres
 HEAD_AIM = 0.9  # the head looks at the path this far ahead of itself, size 1, m
 NECK_SHARE = (0.35, 0.35, 0.30)  # how neck1, neck2, head split the head's turn
@@ -91,6 +95,7 @@ class Plan:
     spine_yaw: NDArray[np.float64]  # (F, 4) spine_front, chest, spine_rear, pelvis
     head_turn: NDArray[np.float64]  # (F,) aim yaw minus chest yaw
     tail_yaw: NDArray[np.float64]  # (F, 4)
+    asked_speed: NDArray[np.float64]  # (F,) the speed profile's V(s), before any ramp
 
 
 def plan_walk(
@@ -102,8 +107,13 @@ def plan_walk(
     laps: float = 1.0,
     size: float = 1.0,
     graph: PathGraph | None = None,
+    start_stop: bool | None = None,
 ) -> Plan:
-    """Timeline, footholds and path samples of one dog (no joint rotations yet)."""
+    """Timeline, footholds and path samples of one dog (no joint rotations yet).
+
+    ``start_stop`` (default: for open paths) starts the dog standing, speeds
+    it up at :data:`ACCELERATION`, slows it down to stand at the end of the path.
+    """
     g = get_gait(gait)
     fps = _positive("fps", fps)
     laps = _positive("laps", laps)
@@ -120,15 +130,30 @@ def plan_walk(
         raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
     lam_max = float(stride_length(g, probe.max(), hip_h))
     pad = 2.0 * lam_max + 1.5 * size
-    tl = make_timeline(distance, V, g, hip_h, fps, pad)
+    if start_stop is None:
+        start_stop = not path.closed
+    if start_stop and path.closed:
+        raise InputError("a standing start and stop applies to open path graphs only")
+    lead = 0.0
+    asked = V
+    if start_stop:
+        # Froude similarity: speeds scale with sqrt(size), accelerations not.
+        v0 = STANDING_SPEED * np.sqrt(size)
+        V = _start_stop_speed(V, distance, v0)
+        # One gait cycle at the slowest speed: every leg finishes (or starts)
+        # its step while the body stands.
+        lead = float(stride_length(g, v0, hip_h))
+    tl = make_timeline(distance, V, g, hip_h, fps, pad, lead=lead, grid_step=0.01 * size)
     feet = foot_schedule(path, tl, g, FOOTPRINT_X * size, FOOTPRINT_Y * size, CLEARANCE * size)
 
     pts = path.evaluate(tl.s, extend=True)
-    grid = path.evaluate(tl.s_grid, extend=True)
-    V_grid = np.asarray(V(np.clip(tl.s_grid, 0.0, distance)), dtype=float)
+    body_s = np.clip(tl.s_grid, *tl.body_range)
+    grid = path.evaluate(body_s, extend=True)
+    moving = (tl.s_grid > tl.body_range[0]) & (tl.s_grid < tl.body_range[1])
+    V_grid = np.where(moving, np.asarray(V(np.clip(tl.s_grid, -lead, distance + lead))), 0.0)
     ds = tl.s_grid[1] - tl.s_grid[0]
     lean_grid = smooth_lean(V_grid, grid.curvature, ds, LEAN_RAMP_TIME * float(np.mean(probe)))
-    lean = np.interp(tl.s, tl.s_grid, lean_grid)
+    lean = np.interp(tl.sigma, tl.s_grid, lean_grid)
 
     names = list(_SPINE_AT)
     at = np.array([_SPINE_AT[n] for n in names]) * size
@@ -163,7 +188,23 @@ def plan_walk(
         spine_yaw,
         head_turn,
         tail_yaw,
+        np.asarray(asked(tl.s), dtype=float),
     )
+
+
+def _start_stop_speed(
+    V: Callable[[np.ndarray], np.ndarray], distance: float, v0: float
+) -> Callable[[np.ndarray], np.ndarray]:
+    """``V(s)`` capped by a constant-acceleration ramp from and to ``v0``."""
+
+    def ramped(sigma: np.ndarray) -> np.ndarray:
+        s = np.clip(sigma, 0.0, distance)
+        a2 = 2.0 * ACCELERATION
+        up = np.sqrt(v0**2 + a2 * s)
+        down = np.sqrt(v0**2 + a2 * (distance - s))
+        return np.minimum(np.asarray(V(s), dtype=float), np.minimum(up, down))
+
+    return ramped
 
 
 def _positive(name: str, value: Any) -> float:
@@ -213,6 +254,7 @@ def _pose(
             "target": p.feet.position[b],
             "fold": np.sin(np.pi * p.feet.swing[b]) ** 2,
             "root_pos": root_position(p, b),
+            "level": gait_level(p)[b],
         }
         Q32[i][b], ratio[i][b] = _pose_arrays(part, sk)
 
@@ -242,7 +284,7 @@ def _pose_arrays(
     Q[:, idx("chest")] = qaxis(2, spine[:, 1] - spine[:, 0])
     Q[:, idx("spine_rear")] = qaxis(2, spine[:, 2] - heading)
     Q[:, idx("pelvis")] = qaxis(2, spine[:, 3] - spine[:, 2])
-    nod = 0.03 * np.sin(4 * np.pi * phase)
+    nod = 0.03 * np.sin(4 * np.pi * phase) * x["level"]
     Q[:, idx("neck1")] = qmul(qaxis(2, NECK_SHARE[0] * head), qaxis(1, nod))
     Q[:, idx("neck2")] = qaxis(2, NECK_SHARE[1] * head)
     Q[:, idx("head")] = qmul(qaxis(2, NECK_SHARE[2] * head), qaxis(1, -nod))
@@ -299,10 +341,16 @@ def _pose_arrays(
     return Q.astype(np.float32), ratio
 
 
+def gait_level(plan: Plan) -> NDArray[np.float64]:
+    """Body speed over top speed, (F,): the bob and nod fade as the dog slows and stands."""
+    top = float(plan.timeline.speed.max())
+    return plan.timeline.speed / top if top > 0 else np.zeros_like(plan.timeline.speed)
+
+
 def root_position(plan: Plan, frames: slice = slice(None)) -> NDArray[np.float64]:
     """World root position of ``frames``: on the path, raised by the bob, shape (F, 3)."""
     amp = BOB.get(plan.gait.name, 0.01) * plan.skeleton.size
-    z = bob(plan.timeline.phase[frames], amp)
+    z = bob(plan.timeline.phase[frames], amp) * gait_level(plan)[frames]
     return np.column_stack([plan.position[frames], z])
 
 
@@ -329,6 +377,9 @@ def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
     V = float(plan.timeline.speed[f])
     v_max = max_speed(size, plan.gait)
     if V > v_max:
+        # Name the speed asked for, not the one the dog had reached when
+        # speeding up from a standing start.
+        V = float(plan.asked_speed[f])
         label = plan.path.labels[int(plan.segment[f])]
         raise ReachError(
             f"speed {V:.3g} m/s on {label} is too fast for a {plan.gait.name} of this dog "
@@ -394,7 +445,9 @@ def _line_path(length: float) -> Path:
 
 def _reachable(path: Path, size: float, gait: Gait, speed: float) -> bool:
     laps = max(1.0, np.ceil(4.0 / path.total_length)) if path.closed else 1.0
-    plan = plan_walk(path, speed=speed, gait=gait, fps=60.0, laps=laps, size=size)
+    plan = plan_walk(
+        path, speed=speed, gait=gait, fps=60.0, laps=laps, size=size, start_stop=False
+    )
     spine_ok = np.abs(spine_bend(plan)).max() <= JOINT_LIMITS["spine"][1]
     return bool(spine_ok and leg_extension(plan).max() <= MAX_EXTENSION)
 
@@ -464,6 +517,7 @@ def walk(
     fps: float = 60.0,
     laps: float = 1.0,
     size: float = 1.0,
+    start_stop: bool | None = None,
 ) -> Animation:
     """Make one dog walk a path graph.
 
@@ -479,6 +533,9 @@ def walk(
         Closed graphs: how many times round.
     size : float
         Dog size, 1 = Labrador (withers 0.57 m).
+    start_stop : bool or None
+        Start standing, speed up, slow down and stand at the end of the path;
+        the default does so for open paths (closed loops run continuously).
 
     Raises
     ------
@@ -487,7 +544,17 @@ def walk(
         speed too high for the dog's legs, before anything is generated.
     """
     return walk_many(
-        [{"graph": graph, "speed": speed, "gait": gait, "fps": fps, "laps": laps, "size": size}]
+        [
+            {
+                "graph": graph,
+                "speed": speed,
+                "gait": gait,
+                "fps": fps,
+                "laps": laps,
+                "size": size,
+                "start_stop": start_stop,
+            }
+        ]
     )[0]
 
 
@@ -498,7 +565,7 @@ def walk_many(dogs: Sequence[dict[str, Any]]) -> list[Animation]:
     ----------
     dogs : sequence of dict
         Each with ``graph`` (PathGraph or Path) and optionally ``speed``,
-        ``gait``, ``fps``, ``laps``, ``size`` as for :func:`walk`.
+        ``gait``, ``fps``, ``laps``, ``size``, ``start_stop`` as for :func:`walk`.
     """
     plans = []
     for i, d in enumerate(dogs):
@@ -513,6 +580,7 @@ def walk_many(dogs: Sequence[dict[str, Any]]) -> list[Animation]:
                 laps=d.get("laps", 1.0),
                 size=d.get("size", 1.0),
                 graph=g if isinstance(g, PathGraph) else None,
+                start_stop=d.get("start_stop"),
             )
         except InputError as e:
             raise type(e)(f"dog {i + 1}: {e}" if len(dogs) > 1 else str(e)) from None

@@ -184,7 +184,13 @@ def cmd_walk(args: argparse.Namespace) -> int:
         raise InputError(f"{out}: the animation is written as .npz, got {out.suffix!r}")
     graph, _ = read_path_file(args.file)
     anim = walk(
-        graph, speed=args.speed, gait=args.gait, fps=args.fps, laps=args.laps, size=args.size
+        graph,
+        speed=args.speed,
+        gait=args.gait,
+        fps=args.fps,
+        laps=args.laps,
+        size=args.size,
+        start_stop=args.start_stop,
     )
     save_animation(anim, out)
     print(
@@ -364,6 +370,12 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
     w.add_argument("--laps", type=float, default=1.0, help="laps of a closed graph")
     w.add_argument("--size", type=float, default=1.0, help="dog size, 1 = Labrador")
+    w.add_argument(
+        "--start-stop",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="start standing and stop at the end (default: on open paths)",
+    )
     w.set_defaults(func=cmd_walk)
 
     c = sub.add_parser("check", help="measure an animation; exit 1 if a hard limit breaks")

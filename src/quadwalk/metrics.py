@@ -108,11 +108,18 @@ def path_of(anim: Animation) -> Path | None:
 
 def _steady_arc_frames(anim: Animation, path: Path) -> NDArray[np.bool_]:
     seg, t, _ = path.locate(anim.s)
-    margin = 0.5 * LEAN_RAMP_TIME * float(np.mean(anim.speed)) + 0.05
+    # The lean is smoothed over LEAN_RAMP_TIME x speed; the top speed bounds
+    # that window from above.
+    margin = 0.5 * LEAN_RAMP_TIME * float(np.max(anim.speed)) + 0.05
     steady = path.is_arc[seg] & (t > margin) & (path.length[seg] - t > margin)
-    # The speed must be constant over the ramp window too.
-    dv = np.abs(np.gradient(anim.speed)) * anim.fps
-    return steady & (dv < 1e-9)
+    # The speed must be constant over the whole window too (not speeding up
+    # from a standing start, not between speed knots).
+    moving = anim.speed > 0
+    s, v = anim.s[moving], anim.speed[moving]
+    for f in (-1.0, -0.5, 0.5, 1.0):
+        near = np.interp(anim.s + f * margin, s, v) if s.size else anim.speed
+        steady &= np.abs(near - anim.speed) < 1e-9
+    return steady & moving
 
 
 def step_direction_error(anim: Animation, path: Path) -> tuple[float, int]:

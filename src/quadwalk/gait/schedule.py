@@ -99,12 +99,20 @@ def speed_profile(
 class Timeline:
     """Per-frame body arc length, speed and phase, plus the fine grid behind them.
 
+    Time and phase are driven by a *virtual* arc length ``sigma`` that may run
+    past the ends of an open path: there the body stands (``s`` clamped to
+    ``body_range``, speed 0) while the legs finish or start their steps.
+
     Attributes
     ----------
     time, s, speed, phase : array, shape (F,)
-        Seconds, metres, m/s, cycles.
+        Seconds, body metres, body m/s, cycles.
+    sigma : array, shape (F,)
+        Virtual arc length, metres (equal to ``s`` while the body moves).
     s_grid, t_grid, phase_grid : array, shape (G,)
-        The fine grid (extending past both ends of the walk) they come from.
+        The fine grid over ``sigma`` (extending past both ends) they come from.
+    body_range : (float, float)
+        Where the body may be; infinite for closed paths.
     """
 
     fps: float
@@ -115,10 +123,12 @@ class Timeline:
     s_grid: NDArray[np.float64]
     t_grid: NDArray[np.float64]
     phase_grid: NDArray[np.float64]
+    sigma: NDArray[np.float64]
+    body_range: tuple[float, float] = (-np.inf, np.inf)
 
     def s_at_phase(self, phi: ArrayLike) -> NDArray[np.float64]:
         """Body arc length where the gait phase reaches ``phi``, shape of ``phi``."""
-        return np.interp(phi, self.phase_grid, self.s_grid)
+        return np.clip(np.interp(phi, self.phase_grid, self.s_grid), *self.body_range)
 
 
 def make_timeline(
@@ -128,6 +138,9 @@ def make_timeline(
     hip_height: float,
     fps: float,
     pad: float,
+    *,
+    lead: float = 0.0,
+    grid_step: float = _GRID_STEP,
 ) -> Timeline:
     """Sample a walk of ``distance`` metres at ``fps``.
 
@@ -136,39 +149,52 @@ def make_timeline(
     distance : float
         Arc length the body covers, metres.
     speed : callable
-        ``V(s)``, m/s, vectorised.
+        ``V(sigma)``, m/s, vectorised; called for ``sigma`` in
+        ``[-lead, distance + lead]``.
     hip_height : float
         Metres, for the stride length.
     pad : float
-        Metres of grid before 0 and after ``distance``, for footholds.
+        Metres of grid beyond the walk at both ends, for footholds.
+    lead : float
+        Virtual metres before and after the path during which the body stands
+        still while the gait phase runs (a standing start and stop); 0 for a
+        walk already under way (closed paths).
+    grid_step : float
+        Metres between grid samples (scale it with the dog, so that dogs of
+        different sizes are exact scaled copies).
     """
     if not (np.isfinite(fps) and fps > 0):
         raise InputError(f"fps must be a positive number, got {fps}")
-    n = int(np.ceil((distance + 2 * pad) / _GRID_STEP)) + 1
-    s_g = np.linspace(-pad, distance + pad, n)
-    V_g = np.asarray(speed(np.clip(s_g, 0.0, distance)), dtype=float)
+    first, last = -lead, distance + lead
+    n = int(np.ceil((last - first + 2 * pad) / grid_step)) + 1
+    s_g = np.linspace(first - pad, last + pad, n)
+    V_g = np.asarray(speed(np.clip(s_g, first, last)), dtype=float)
     if V_g.shape != s_g.shape or not np.all(np.isfinite(V_g)) or np.any(V_g <= 0):
         raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
     ds = np.diff(s_g)
     t_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (1 / V_g[1:] + 1 / V_g[:-1]))])
     inv_lam = 1.0 / stride_length(gait, V_g, hip_height)
     p_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv_lam[1:] + inv_lam[:-1]))])
-    t0 = np.interp(0.0, s_g, t_g)
-    t_g -= t0
+    t_g -= np.interp(first, s_g, t_g)
     p_g -= np.interp(0.0, s_g, p_g)
-    duration = float(np.interp(distance, s_g, t_g))
+    duration = float(np.interp(last, s_g, t_g))
     F = max(2, int(np.floor(duration * fps + 1e-9)) + 1)
     time = np.arange(F) / fps
-    s = np.interp(time, t_g, s_g)
+    sigma = np.interp(time, t_g, s_g)
+    body = (0.0, distance) if lead > 0 else (-np.inf, np.inf)
+    moving = (sigma > body[0]) & (sigma < body[1]) if lead > 0 else np.ones(F, bool)
+    V = np.asarray(speed(np.clip(sigma, first, last)), dtype=float)
     return Timeline(
         fps=float(fps),
         time=time,
-        s=s,
-        speed=np.asarray(speed(np.clip(s, 0.0, distance)), dtype=float),
-        phase=np.interp(s, s_g, p_g),
+        s=np.clip(sigma, *body),
+        speed=np.where(moving, V, 0.0),
+        phase=np.interp(sigma, s_g, p_g),
         s_grid=s_g,
         t_grid=t_g,
         phase_grid=p_g,
+        sigma=sigma,
+        body_range=body,
     )
 
 
@@ -265,6 +291,11 @@ def foot_schedule(
         foothold_s.append(s_mid)
         i = step[:, leg] - first[leg]
         a, b = fh[i], fh[i + 1]
+        # Where the body stands (a standing start or stop) consecutive
+        # footholds coincide: the foot stays down instead of stepping in place.
+        still = ~contact[:, leg] & np.all(a == b, axis=-1)
+        contact[:, leg] |= still
+        w[:, leg] = np.where(still, 0.0, w[:, leg])
         blend = min_jerk(w[:, leg])[:, None]
         position[:, leg, :2] = a + blend * (b - a)
         position[:, leg, 2] = clearance * swing_bump(w[:, leg])
