@@ -445,9 +445,7 @@ def _line_path(length: float) -> Path:
 
 def _reachable(path: Path, size: float, gait: Gait, speed: float) -> bool:
     laps = max(1.0, np.ceil(4.0 / path.total_length)) if path.closed else 1.0
-    plan = plan_walk(
-        path, speed=speed, gait=gait, fps=60.0, laps=laps, size=size, start_stop=False
-    )
+    plan = plan_walk(path, speed=speed, gait=gait, fps=60.0, laps=laps, size=size, start_stop=False)
     spine_ok = np.abs(spine_bend(plan)).max() <= JOINT_LIMITS["spine"][1]
     return bool(spine_ok and leg_extension(plan).max() <= MAX_EXTENSION)
 
