@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from ompl import base as ob
 
@@ -97,6 +97,9 @@ coords = st.floats(-20.0, 20.0)
 
 @settings(max_examples=300, deadline=None)
 @given(coords, coords, angles, coords, coords, angles, st.floats(0.05, 5.0))
+# Centres 1e-6 m apart: the tangent's angle is only known to ~1e-9 rad, and
+# the zero arcs at both ends once came out as two full circles.
+@example(-1.1403901998487694e-06, 9.0, 0.0, -6.29592814084375e-14, 9.0, 2.220446049250313e-16, 0.05)
 def test_any_pose_pair_builds_exactly(x0, y0, h0, x1, y1, h1, radius) -> None:
     a = np.array([x0, y0, h0])
     b = np.array([x1, y1, h1])

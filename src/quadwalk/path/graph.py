@@ -24,9 +24,14 @@ CCW = 1
 SENSE_NAMES = {CW: "cw", CCW: "ccw"}
 TANGENT_KINDS = ("external", "internal")
 
-# Sweeps this close to a full turn are entry and exit points that coincide up
+# Arcs this close to a full turn are entry and exit points that coincide up
 # to rounding: a zero-length arc, not a full loop (sweeps live in [0, 2 pi)).
-_FULL_TURN_ATOL = 1e-9
+# The test is on the missing *length*: when two circles' centres nearly
+# coincide their tangent's direction, and so the tangent points' angles, are
+# only known to (coordinate rounding) / (centre distance), far above any fixed
+# angle tolerance, while the points themselves are known to ~1e-15 m.
+_FULL_TURN_ATOL = 1e-9  # radians, for large circles
+_FULL_TURN_LTOL = 1e-9  # metres per metre of coordinate magnitude
 
 #: Bounds on coordinates and radii, metres. Far beyond any walk, and far
 #: inside the range where the tangent formula's squares overflow or 1/r does.
@@ -264,7 +269,9 @@ def build_path(graph: PathGraph) -> Path:
         if i in arcs:
             entry, exit_ = arcs[i]
             sweep = (S[i] * (exit_ - entry)) % (2 * math.pi)
-            if sweep > 2 * math.pi - _FULL_TURN_ATOL:
+            missing = 2 * math.pi - sweep
+            scale = max(1.0, abs(C[i, 0]), abs(C[i, 1]), R[i])
+            if missing < _FULL_TURN_ATOL or R[i] * missing < _FULL_TURN_LTOL * scale:
                 sweep = 0.0
             c = C[i]
             p0 = c + R[i] * np.array([math.cos(entry), math.sin(entry)])
