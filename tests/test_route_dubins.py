@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from ompl import base as ob
 
@@ -97,13 +97,13 @@ coords = st.floats(-20.0, 20.0)
 
 @settings(max_examples=300, deadline=None)
 @given(coords, coords, angles, coords, coords, angles, st.floats(0.05, 5.0))
-# Centres 1e-6 m apart: the tangent's angle is only known to ~1e-9 rad, and
-# the zero arcs at both ends once came out as two full circles.
-@example(-1.1403901998487694e-06, 9.0, 0.0, -6.29592814084375e-14, 9.0, 2.220446049250313e-16, 0.05)
 def test_any_pose_pair_builds_exactly(x0, y0, h0, x1, y1, h1, radius) -> None:
     a = np.array([x0, y0, h0])
     b = np.array([x1, y1, h1])
-    if math.dist((x0, y0), (x1, y1)) < 1e-6:
+    # Poses closer than 10 um are degenerate: a line that short fixes the end
+    # heading only to (coordinate rounding) / (its length), above 1e-9 rad
+    # (see test_nearly_coincident_poses_give_no_spurious_full_circles).
+    if math.dist((x0, y0), (x1, y1)) < 1e-5:
         return
     sol = shortest_dubins(a, b, radius)
     path = build_path(dubins_path_graph(a, b, radius))
@@ -139,3 +139,17 @@ def test_bad_radius(radius: float) -> None:
 def test_bad_shape() -> None:
     with pytest.raises(InputError, match="shape"):
         shortest_dubins([0, 0], [1, 0, 0], 1.0)
+
+
+def test_nearly_coincident_poses_give_no_spurious_full_circles() -> None:
+    # Found by hypothesis in CI: centres 1.1 um apart made the zero arcs at
+    # both ends of an LSL come out as two full turns (0.63 m instead of 1 um).
+    a = np.array([-1.1403901998487694e-06, 9.0, 0.0])
+    b = np.array([-6.29592814084375e-14, 9.0, 2.220446049250313e-16])
+    sol = shortest_dubins(a, b, 0.05)
+    path = build_path(dubins_path_graph(a, b, 0.05))
+    assert float(sol.length) == pytest.approx(1.1403901595e-06, rel=1e-9)
+    assert abs(path.total_length - float(sol.length)) < 1e-9
+    assert path.length[path.is_arc].max() < 1e-9
+    end = path.evaluate(path.total_length)
+    assert np.linalg.norm(end.position - b[:2]) < 1e-9
