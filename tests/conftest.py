@@ -1,4 +1,4 @@
-"""Shared fixtures and hypothesis strategies for the path tests."""
+"""Shared fixtures and hypothesis strategies; the suite-wide hypothesis profiles."""
 
 from __future__ import annotations
 
@@ -6,10 +6,17 @@ import math
 from pathlib import Path as FilePath
 
 import numpy as np
-from hypothesis import assume
+from hypothesis import assume, settings
 from hypothesis import strategies as st
 
 from quadwalk.path import CCW, CW, PathGraph
+
+# The suite is reproducible: every run draws the same examples (a property
+# that fails, fails every time, on every machine). To hunt for new
+# counterexamples run `python -m pytest --hypothesis-profile=explore`.
+settings.register_profile("default", derandomize=True)
+settings.register_profile("explore", derandomize=False, max_examples=2000)
+settings.load_profile("default")
 
 ROOT = FilePath(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
