@@ -15,7 +15,12 @@ from quadwalk.errors import InputError
 
 
 def _umask() -> int:
-    mask = os.umask(0)
+    # Linux reports the umask without changing it; elsewhere set-and-restore.
+    with contextlib.suppress(OSError, ValueError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    mask = os.umask(0o022)
     os.umask(mask)
     return mask
 
