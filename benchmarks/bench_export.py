@@ -19,6 +19,7 @@ from quadwalk.export.bvh import export_bvh
 from quadwalk.export.gltf import export_gltf
 from quadwalk.export.mesh import dog_mesh
 from quadwalk.path import build_path, load_path_graph
+from timing import best_of
 
 FPS = 60.0
 FRAMES = 36_000
@@ -40,15 +41,6 @@ def ten_minutes() -> Animation:
             )
         },
     )  # fmt: skip
-
-
-def best_of(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:

@@ -5,21 +5,11 @@ Run: ``python benchmarks/bench_path.py``. Target: under 50 ms on a 2-core machin
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from quadwalk.cli import example_file
 from quadwalk.path import build_path, load_path_graph
-
-
-def best_of(fn, repeat: int = 7) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from timing import best_of
 
 
 def main() -> None:
@@ -29,8 +19,8 @@ def main() -> None:
     s_sorted = np.linspace(0.0, path.total_length, n)
     s_random = rng.uniform(0.0, 3 * path.total_length, n)
     path.evaluate(s_sorted[:10])  # warm the cached per-segment arrays
-    t_sorted = best_of(lambda: path.evaluate(s_sorted))
-    t_random = best_of(lambda: path.evaluate(s_random))
+    t_sorted = best_of(lambda: path.evaluate(s_sorted), repeat=7)
+    t_random = best_of(lambda: path.evaluate(s_random), repeat=7)
     pts = rng.uniform(-12, 12, (10_000, 2))
     t_near = best_of(lambda: path.nearest(pts), repeat=3)
     print(f"fig2 path: {len(path)} segments, {path.total_length:.2f} m")

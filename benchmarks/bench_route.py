@@ -7,20 +7,10 @@ several runs.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from quadwalk.route import Obstacles, route_around_obstacles, shortest_dubins
-
-
-def best_of(fn, runs: int) -> float:
-    times = []
-    for _ in range(runs):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+from timing import best_of
 
 
 def main() -> None:
