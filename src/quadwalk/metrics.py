@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from quadwalk.animation import Animation
-from quadwalk.body.ik import JOINT_LIMITS
+from quadwalk.body.ik import JOINT_LIMITS, limit_violations
 from quadwalk.body.skeleton import LEGS
 from quadwalk.body.torso import LEAN_RAMP_TIME, steady_lean, wrap_angle
 from quadwalk.path.graph import build_path
@@ -352,13 +352,10 @@ def check(anim: Animation) -> Report:
             f"statically stable {np.mean(margin > 0):.0%} of frames",
         )
     )
-    ang = joint_angles(anim)
-    worst, where = 0.0, ""
-    for k, a in ang.items():
-        lo, hi = JOINT_LIMITS[k]
-        v = float(max(0.0, (lo - a).max(), (a - hi).max()))
-        if v > worst:
-            worst, where = v, k
+    excess = limit_violations(joint_angles(anim))
+    where = max(excess, key=excess.__getitem__)
+    worst = excess[where]
+    where = where if worst > 0 else ""
     m.append(Metric("joint limit excess", float(np.degrees(worst)), "deg", 0.0, where))
     w, joint = angular_velocity(anim)
     m.append(

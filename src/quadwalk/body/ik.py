@@ -54,8 +54,6 @@ JOINT_LIMITS: dict[str, tuple[float, float]] = {
     # here, so a 0.5 m body cannot curl tighter than about 0.4 m radius.
     "spine": np.radians((-30.0, 30.0)),
 }
-FORE_ANGLES = ("abduction", "scapula", "shoulder", "elbow", "carpus")
-HIND_ANGLES = ("abduction", "hip", "stifle", "hock")
 
 #: Fraction of full extension a leg may use; beyond it the knee would lock.
 MAX_EXTENSION = 0.995

@@ -153,30 +153,6 @@ def rot_z(angle: ArrayLike) -> NDArray[np.float64]:
     return matrices_from_axis_angles([0.0, 0.0, 1.0], angle)
 
 
-def frames_from_direction_and_hinge(d: ArrayLike, hinge: ArrayLike) -> NDArray[np.float64]:
-    """World frames of limb bones that point along local -z and bend about local y.
-
-    Parameters
-    ----------
-    d : array, shape (..., 3)
-        Unit bone directions (from the joint towards the next one).
-    hinge : array, shape (..., 3)
-        Approximate hinge axes; made orthogonal to ``d``.
-
-    Returns
-    -------
-    W : array, shape (..., 3, 3)
-        Columns (x, y, z) with ``z = -d`` and ``y`` the hinge, right-handed.
-    """
-    d = np.asarray(d, dtype=float)
-    h = np.asarray(hinge, dtype=float)
-    z = -d
-    y = h - np.einsum("...i,...i->...", h, z)[..., None] * z
-    y /= np.linalg.norm(y, axis=-1, keepdims=True)
-    x = np.cross(y, z)
-    return np.stack([x, y, z], axis=-1)
-
-
 def quaternions_about_axis(axis: int, angle: ArrayLike) -> NDArray[np.float64]:
     """Quaternions (x, y, z, w) of rotations about coordinate axis 0, 1 or 2.
 
