@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
@@ -21,41 +20,10 @@ from quadwalk.animation import save_animation
 from quadwalk.body.ik import JOINT_LIMITS
 from quadwalk.errors import InputError
 from quadwalk.metrics import MAX_ANGULAR_VELOCITY, check, joint_angles
-from quadwalk.path import CCW, CW, PathGraph, build_path, load_path_graph
+from quadwalk.path import CCW, CW, PathGraph, build_path
+from walk_tools import example, line_graph, quat_matrix, stadium
 
-EXAMPLES = FilePath(__file__).resolve().parents[1] / "examples"
 LEGS = ("LF", "RF", "LH", "RH")
-
-
-def example(name: str) -> PathGraph:
-    return load_path_graph(EXAMPLES / f"{name}.json")
-
-
-def line_graph(L: float, r: float = 1.0) -> PathGraph:
-    """Just the line L2 from (0, -r) to (L, -r), heading +x."""
-    return PathGraph.from_tangents(
-        [[0.0, 0.0], [L, 0.0]], [r, r], ["external"], closed=False, first_sense=CCW
-    )
-
-
-def stadium(R: float, D: float, sense: int = CCW) -> PathGraph:
-    return PathGraph.from_tangents(
-        [[0.0, 0.0], [D, 0.0]], [R, R], ["external", "external"], closed=True, first_sense=sense
-    )
-
-
-def quat_matrix(q):
-    q = np.asarray(q, float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    x, y, z, w = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
 
 
 def fk(parents, offsets, rotation, root):

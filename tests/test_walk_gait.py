@@ -9,20 +9,15 @@ from __future__ import annotations
 
 import itertools
 import math
-from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
 
 from quadwalk.animate import walk
 from quadwalk.metrics import check
-from quadwalk.path import CCW, CW, PathGraph, load_path_graph
+from quadwalk.path import CCW, CW
+from walk_tools import example, line_graph, stadium, stride, wrap
 
-EXAMPLES = FilePath(__file__).resolve().parents[1] / "examples"
-
-G = 9.81
-HIP = 0.37  # standing hip height, size 1, m
-COEF = {"walk": 2.3, "trot": 1.9, "pace": 2.3}
 DUTY = {"walk": 0.70, "trot": 0.45, "pace": 0.50}
 LEGS = ("LF", "RF", "LH", "RH")
 # Touch-down phase of each leg relative to LH, cycles (the gait definitions):
@@ -34,24 +29,6 @@ REL_OFFSET = {
     "pace": {"LH": 0.0, "LF": 0.0, "RH": 0.5, "RF": 0.5},
 }
 SPEED = {"walk": 1.0, "trot": 1.8, "pace": 1.5}
-
-
-def stride(V, gait="walk", size=1.0):
-    h = HIP * size
-    return COEF[gait] * h * (np.asarray(V, float) ** 2 / (G * h)) ** 0.3
-
-
-def line_graph(L: float) -> PathGraph:
-    """Just the line L2 from (0, -1) to (L, -1), heading +x."""
-    return PathGraph.from_tangents(
-        [[0.0, 0.0], [L, 0.0]], [1.0, 1.0], ["external"], closed=False, first_sense=CCW
-    )
-
-
-def stadium(R: float, D: float, sense: int) -> PathGraph:
-    return PathGraph.from_tangents(
-        [[0.0, 0.0], [D, 0.0]], [R, R], ["external", "external"], closed=True, first_sense=sense
-    )
 
 
 def runs(c: np.ndarray) -> list[tuple[int, int]]:
@@ -68,16 +45,8 @@ def touchdowns(contact: np.ndarray, leg: int, first: bool = False) -> np.ndarray
     return f if first else f[f > 0]
 
 
-def wrap(a):
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
 # --------------------------------------------------------------------------
 # Zero slide, stance on the ground
-
-
-def example(name: str) -> PathGraph:
-    return load_path_graph(EXAMPLES / f"{name}.json")
 
 
 @pytest.mark.parametrize(

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
@@ -17,13 +16,8 @@ from quadwalk.animation import load_animation, save_animation
 from quadwalk.cli import main
 from quadwalk.errors import InputError
 from quadwalk.metrics import check, foot_slide
-from quadwalk.path import CCW, PathGraph, load_path_graph, save_path_graph
-
-EXAMPLES = FilePath(__file__).resolve().parents[1] / "examples"
-
-
-def example(name: str) -> PathGraph:
-    return load_path_graph(EXAMPLES / f"{name}.json")
+from quadwalk.path import CCW, PathGraph, save_path_graph
+from walk_tools import EXAMPLES, example
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:

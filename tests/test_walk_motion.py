@@ -17,23 +17,8 @@ from scipy.integrate import cumulative_trapezoid
 from quadwalk.animate import walk
 from quadwalk.body.torso import LEAN_RAMP_TIME
 from quadwalk.metrics import check
-from quadwalk.path import CCW, CW, PathGraph
-
-G = 9.81
-HIP = 0.37  # standing hip height of the size-1 dog, m (stride-length formula)
-COEF = {"walk": 2.3, "trot": 1.9, "pace": 2.3}  # Alexander & Jayes lambda/h coefficient
-
-
-def stride(V, gait="walk", size=1.0):
-    """Alexander & Jayes (1983): lambda = c h (V^2 / (g h))^0.3."""
-    h = HIP * size
-    return COEF[gait] * h * (np.asarray(V, float) ** 2 / (G * h)) ** 0.3
-
-
-def stadium(R: float, D: float, sense: int) -> PathGraph:
-    return PathGraph.from_tangents(
-        [[0.0, 0.0], [D, 0.0]], [R, R], ["external", "external"], closed=True, first_sense=sense
-    )
+from quadwalk.path import CCW, CW
+from walk_tools import G, line_graph, quat_matrix, stadium, stride, wrap
 
 
 def stadium_geometry(s, R, D, sense):
@@ -67,24 +52,6 @@ def stadium_geometry(s, R, D, sense):
     pos[m] = np.column_stack([D - t[m], np.full(m.sum(), sg * R)])
     head[m] = math.pi
     return pos, head, piece, t
-
-
-def wrap(a):
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
-def quat_matrix(q):
-    q = np.asarray(q, float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    x, y, z, w = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
 
 
 def world_matrices(anim):
@@ -297,13 +264,6 @@ def test_spine_bends_toward_the_inside_on_arcs(sense: int, R: float) -> None:
 
 # --------------------------------------------------------------------------
 # Speed profiles
-
-
-def line_graph(L: float) -> PathGraph:
-    """An open graph that is just the line L2 from (0, -1) to (L, -1)."""
-    return PathGraph.from_tangents(
-        [[0.0, 0.0], [L, 0.0]], [1.0, 1.0], ["external"], closed=False, first_sense=CCW
-    )
 
 
 PROFILES = {
