@@ -1,24 +1,32 @@
-"""The editor's HTTP API through Flask's test client: every endpoint, every error."""
+"""The editor's HTTP API through FastAPI's test client: every endpoint, every error."""
 
 from __future__ import annotations
 
 import json
+import socket
 import struct
 import subprocess
 import sys
+import time
+from pathlib import Path as FilePath
 
 import pytest
-from flask.testing import FlaskClient
+from fastapi.testclient import TestClient
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from quadwalk.cli import build_parser, example_file, path_segments_json
 from quadwalk.edit.server import (
     DEFAULT_HOST,
     MAX_BODY,
     STATIC,
+    GraphDoc,
+    RenderRequest,
+    WalkRequest,
     create_app,
+    error_body,
     load_initial,
     make_server,
-    server_url,
 )
 from quadwalk.errors import InputError
 from quadwalk.path import build_path, path_graph_from_dict
@@ -28,9 +36,16 @@ def fig2() -> dict:
     return json.loads(example_file("fig2").read_text())
 
 
+def short_open() -> dict:
+    """Two circles 3 m apart: a few seconds of walking."""
+    circles = [{"center": [0, 0], "radius": 1}, {"center": [3, 0], "radius": 1}]
+    return {"circles": circles, "tangents": ["external"]}
+
+
 @pytest.fixture(scope="module")
-def client() -> FlaskClient:
-    return create_app().test_client()
+def client() -> TestClient:
+    # Server errors come back as responses (never raised) so that a 500 fails an assertion.
+    return TestClient(create_app(), raise_server_exceptions=False)
 
 
 def tight_fig2() -> dict:
@@ -45,9 +60,11 @@ def far_apart() -> dict:
 
 
 def error_of(resp, status: int = 400) -> str:
-    assert resp.status_code == status, (resp.status_code, resp.data[:300])
-    assert resp.mimetype == "application/json"
-    msg = resp.get_json()["error"]
+    assert resp.status_code == status, (resp.status_code, resp.content[:300])
+    assert resp.headers["content-type"] == "application/json"
+    body = resp.json()
+    assert set(body) == {"error", "field", "circles", "tangents", "segments"}
+    msg = body["error"]
     assert isinstance(msg, str) and "\n" not in msg and "Traceback" not in msg
     return msg
 
@@ -55,15 +72,15 @@ def error_of(resp, status: int = 400) -> str:
 # ------------------------------------------------------------------ static page
 
 
-def test_index_and_static_files(client: FlaskClient) -> None:
+def test_index_and_static_files(client: TestClient) -> None:
     r = client.get("/")
-    assert r.status_code == 200 and b'<script type="module" src="/static/app.js">' in r.data
+    assert r.status_code == 200 and b'<script type="module" src="/static/app.js">' in r.content
     for name in ("app.js", "style.css", "three/three.module.js", "three/three.core.js",
                  "three/addons/loaders/GLTFLoader.js", "three/addons/controls/OrbitControls.js",
                  "three/addons/utils/BufferGeometryUtils.js",
                  "three/addons/utils/SkeletonUtils.js"):  # fmt: skip
         r = client.get(f"/static/{name}")
-        assert r.status_code == 200 and len(r.data) > 1000, name
+        assert r.status_code == 200 and len(r.content) > 1000, name
     assert (STATIC / "three" / "LICENSE").read_text().startswith("The MIT License")
     assert client.get("/static/nope.js").status_code == 404
     assert client.get("/static/../server.py").status_code == 404
@@ -82,24 +99,24 @@ def test_vendored_three_imports_resolve() -> None:
 # ------------------------------------------------------------------ examples
 
 
-def test_examples_list_and_each_example(client: FlaskClient) -> None:
-    r = client.get("/api/examples").get_json()
+def test_examples_list_and_each_example(client: TestClient) -> None:
+    r = client.get("/api/examples").json()
     names = [e["name"] for e in r["examples"]]
     assert names == ["fig2", "figure8", "open"] and r["initial"] == "fig2"
     for n in names:
-        doc = client.get(f"/api/example/{n}").get_json()
+        doc = client.get(f"/api/example/{n}").json()
         assert doc == json.loads(example_file(n).read_text())
     assert "no example named 'nope'" in error_of(client.get("/api/example/nope"), 404)
 
 
-def test_initial_is_fig2_or_the_file(client: FlaskClient, tmp_path) -> None:
-    assert client.get("/api/initial").get_json() == fig2()
+def test_initial_is_fig2_or_the_file(client: TestClient, tmp_path) -> None:
+    assert client.get("/api/initial").json() == fig2()
     f = tmp_path / "mine.json"
     doc = json.loads(example_file("open").read_text())
     f.write_text(json.dumps(doc))
-    c = create_app(load_initial(f)).test_client()
-    assert c.get("/api/initial").get_json() == doc
-    assert c.get("/api/examples").get_json()["initial"] is None
+    c = TestClient(create_app(load_initial(f)))
+    assert c.get("/api/initial").json() == doc
+    assert c.get("/api/examples").json()["initial"] is None
 
 
 def test_invalid_initial_file_is_an_input_error(tmp_path) -> None:
@@ -114,10 +131,10 @@ def test_invalid_initial_file_is_an_input_error(tmp_path) -> None:
 # ------------------------------------------------------------------ /api/path
 
 
-def test_path_matches_the_cli_json(client: FlaskClient) -> None:
+def test_path_matches_the_cli_json(client: TestClient) -> None:
     r = client.post("/api/path", json=fig2())
     assert r.status_code == 200
-    got = r.get_json()
+    got = r.json()
     path = build_path(path_graph_from_dict(fig2()))
     assert got["length"] == pytest.approx(path.total_length)
     assert got["closed"] is True
@@ -139,7 +156,7 @@ def test_path_matches_the_cli_json(client: FlaskClient) -> None:
     ],
 )
 def test_path_errors_are_400_with_the_library_message(
-    client: FlaskClient, edit, message: str
+    client: TestClient, edit, message: str
 ) -> None:
     doc = fig2()
     edit(doc)
@@ -156,20 +173,21 @@ def test_path_errors_are_400_with_the_library_message(
         (b"\xff\xfe", "not UTF-8"),
     ],
 )
-def test_malformed_bodies(client: FlaskClient, body, message: str) -> None:
+def test_malformed_bodies(client: TestClient, body, message: str) -> None:
     for url in ("/api/path", "/api/save", "/api/walk", "/api/check"):
-        msg = error_of(client.post(url, data=body, content_type="application/json"))
+        raw = body.encode() if isinstance(body, str) else body
+        msg = error_of(client.post(url, content=raw, headers={"content-type": "application/json"}))
         assert message in msg or (url in ("/api/walk", "/api/check") and "JSON object" in msg)
 
 
-def test_too_many_circles(client: FlaskClient) -> None:
+def test_too_many_circles(client: TestClient) -> None:
     doc = {"circles": [{"center": [3.0 * i, 0.0], "radius": 1.0} for i in range(201)],
            "tangents": ["external"] * 200}  # fmt: skip
     assert "too many circles: 201" in error_of(client.post("/api/path", json=doc))
 
 
 def test_body_size_limit() -> None:
-    c = create_app(max_body=2000).test_client()
+    c = TestClient(create_app(max_body=2000))
     assert c.post("/api/path", json=fig2()).status_code == 200  # fig2 fits
     big = fig2() | {"name": "x" * 5000}
     msg = error_of(c.post("/api/path", json=big), 413)
@@ -177,7 +195,7 @@ def test_body_size_limit() -> None:
     assert MAX_BODY >= 100_000  # the default takes a graph of hundreds of circles
 
 
-def test_wrong_method_is_json(client: FlaskClient) -> None:
+def test_wrong_method_is_json(client: TestClient) -> None:
     assert "405" in error_of(client.get("/api/path"), 405)
     assert "404" in error_of(client.get("/api/nothing"), 404)
 
@@ -193,10 +211,10 @@ def parse_glb(data: bytes) -> dict:
     return json.loads(data[20 : 20 + n])
 
 
-def test_walk_returns_a_glb_of_one_lap_and_the_metrics(client: FlaskClient) -> None:
+def test_walk_returns_a_glb_of_one_lap_and_the_metrics(client: TestClient) -> None:
     r = client.post("/api/walk", json={"graph": fig2(), "speed": 1.0, "gait": "walk", "size": 1})
-    assert r.status_code == 200 and r.mimetype == "model/gltf-binary"
-    doc = parse_glb(r.data)
+    assert r.status_code == 200 and r.headers["content-type"] == "model/gltf-binary"
+    doc = parse_glb(r.content)
     assert len(doc["animations"]) == 1 and doc["skins"]
     check = json.loads(r.headers["X-Quadwalk-Check"])
     length = build_path(path_graph_from_dict(fig2())).total_length
@@ -206,14 +224,14 @@ def test_walk_returns_a_glb_of_one_lap_and_the_metrics(client: FlaskClient) -> N
     assert check["report"]["ok"] is True
     assert {m["name"] for m in check["report"]["metrics"]} >= {"foot slide", "foot-target error"}
     c2 = client.post("/api/check", json={"graph": fig2()})
-    assert c2.status_code == 200 and c2.get_json() == check
+    assert c2.status_code == 200 and c2.json() == check
 
 
-def test_walk_other_gaits_and_sizes(client: FlaskClient) -> None:
+def test_walk_other_gaits_and_sizes(client: TestClient) -> None:
     doc = json.loads(example_file("open").read_text())
     r = client.post("/api/check", json={"graph": doc, "speed": 2.0, "gait": "trot", "size": 1.2})
     assert r.status_code == 200
-    got = r.get_json()
+    got = r.json()
     assert got["gait"] == "trot" and got["size"] == 1.2 and got["report"]["ok"]
 
 
@@ -227,14 +245,15 @@ def test_walk_other_gaits_and_sizes(client: FlaskClient) -> None:
         ({"graph": fig2(), "speed": 0}, "'speed' must be between"),
         ({"graph": fig2(), "size": 50}, "'size' must be between"),
         ({"graph": fig2(), "size": True}, "'size' must be a number"),
-        ({"graph": fig2(), "laps": 3}, "unknown field 'laps'"),
+        ({"graph": fig2(), "laps": 0}, "'laps' must be between"),
+        ({"graph": fig2(), "width": 640}, "unknown field 'width'"),
         ({"speed": 1}, "missing field 'graph'"),
         ({"graph": {"circles": []}}, "at least two circles"),
         ({"graph": fig2() | {"tangents": ["internal"] * 7 + ["external"]}}, "odd number"),
         ({"graph": far_apart()}, "the editor walks at most 10 min"),
     ],
 )
-def test_walk_errors(client: FlaskClient, req: dict, message: str) -> None:
+def test_walk_errors(client: TestClient, req: dict, message: str) -> None:
     for url in ("/api/walk", "/api/check"):
         assert message in error_of(client.post(url, json=req))
 
@@ -242,11 +261,11 @@ def test_walk_errors(client: FlaskClient, req: dict, message: str) -> None:
 # ------------------------------------------------------------------ /api/save
 
 
-def test_save_is_a_download_of_the_validated_graph(client: FlaskClient) -> None:
+def test_save_is_a_download_of_the_validated_graph(client: TestClient) -> None:
     r = client.post("/api/save", json=fig2())
-    assert r.status_code == 200 and r.mimetype == "application/json"
+    assert r.status_code == 200 and r.headers["content-type"] == "application/json"
     assert r.headers["Content-Disposition"].startswith("attachment;")
-    doc = json.loads(r.data)
+    doc = json.loads(r.content)
     assert doc["name"] == fig2()["name"]
     again = path_graph_from_dict(doc)
     assert again == path_graph_from_dict(fig2())
@@ -261,12 +280,12 @@ def test_save_is_a_download_of_the_validated_graph(client: FlaskClient) -> None:
 def test_default_bind_host_is_localhost() -> None:
     assert DEFAULT_HOST == "127.0.0.1"
     args = build_parser().parse_args(["edit"])
-    assert args.host == "127.0.0.1" and args.port == 8765 and args.file is None
+    assert args.host == "127.0.0.1" and args.port == 8000 and args.file is None
     srv = make_server(port=0)
     try:
-        assert srv.host == "127.0.0.1" and server_url(srv) == f"http://127.0.0.1:{srv.port}/"
+        assert srv.host == "127.0.0.1" and srv.url == f"http://127.0.0.1:{srv.port}/"
     finally:
-        srv.server_close()
+        srv.socket.close()
 
 
 def test_port_in_use_is_a_one_line_error() -> None:
@@ -275,7 +294,31 @@ def test_port_in_use_is_a_one_line_error() -> None:
         with pytest.raises(InputError, match=r"cannot listen on 127.0.0.1:\d+: .* \(try --port\)"):
             make_server(port=srv.port)
     finally:
-        srv.server_close()
+        srv.socket.close()
+
+
+def raw_get(url: str, target: str) -> bytes:
+    """GET ``target`` exactly as written (an HTTP client would normalise the dots away)."""
+    host, port = url.split("//")[1].rstrip("/").split(":")
+    with socket.create_connection((host, int(port)), timeout=30) as s:
+        s.sendall(f"GET {target} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n".encode())
+        data = b""
+        while chunk := s.recv(65536):
+            data += chunk
+    return data
+
+
+def test_live_server_serves_nothing_outside_its_static_folder() -> None:
+    with make_server(port=0) as srv:
+        assert raw_get(srv.url, "/static/app.js").startswith(b"HTTP/1.1 200")
+        for target in ("/static/../server.py", "/static/%2e%2e/server.py",
+                       "/static/..%2fserver.py", "/static/three/../../server.py",
+                       "/static//etc/passwd", "/static/%2fetc%2fpasswd",
+                       "/../../etc/passwd"):  # fmt: skip
+            reply = raw_get(srv.url, target)
+            status = reply.split(b"\r\n", 1)[0]
+            assert status.startswith((b"HTTP/1.1 404", b"HTTP/1.1 400")), (target, status)
+            assert b"import" not in reply and b"root:" not in reply, target
 
 
 def test_cli_edit_bad_file_exits_2(tmp_path) -> None:
@@ -306,3 +349,260 @@ def test_cli_edit_prints_the_url_and_serves() -> None:
     finally:
         p.terminate()
         p.wait(timeout=30)
+
+
+# ------------------------------------------------------------------ field-level errors
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "circles", "tangents"),
+    [
+        (lambda d: d["circles"][2].update(radius=-1), "circles[2].radius", [3], []),
+        (lambda d: d["circles"][4].update(center=[1, "a"]), "circles[4].center", [5], []),
+        (lambda d: d["circles"][1].update(center=[2.5, 6.0]), None, [2, 3], [1]),
+        (lambda d: d["circles"][2].update(center=[9.5, 2.0]), None, [3, 4], [2]),
+        (lambda d: d["circles"][7].update(center=[-8.0, 5.0]), None, [1, 8], [7]),
+        (lambda d: d["tangents"].__setitem__(3, "other"), "tangents[3]", [], [3]),
+        (lambda d: d.update(closed="yes"), "closed", [], []),
+        (lambda d: d.update(colour="red"), "colour", [], []),
+    ],
+)
+def test_errors_name_the_field_circles_and_tangents(
+    client: TestClient, edit, field: str | None, circles: list[int], tangents: list[int]
+) -> None:
+    doc = fig2()
+    edit(doc)
+    body = client.post("/api/path", json=doc).json()
+    assert (body["field"], body["circles"], body["tangents"]) == (field, circles, tangents), body
+
+
+def test_a_walk_error_names_the_arc_and_its_circle(client: TestClient) -> None:
+    r = client.post("/api/walk", json={"graph": tight_fig2()})
+    assert "minimum turning radius" in error_of(r)
+    body = r.json()
+    assert body["segments"] == ["A1"] and body["circles"] == [1]
+
+
+def test_error_body_of_line_labels() -> None:
+    b = error_body("speed 1.6 m/s on L14 is too fast for a walk of this dog")
+    assert b["segments"] == ["L14"] and b["tangents"] == [6] and b["circles"] == []
+
+
+# ------------------------------------------------------------------ laps, BVH
+
+
+def test_laps_lengthen_the_walk_of_a_closed_graph_only(client: TestClient) -> None:
+    one = client.post("/api/check", json={"graph": fig2(), "laps": 1}).json()
+    two = client.post("/api/check", json={"graph": fig2(), "laps": 2}).json()
+    assert two["laps"] == 2 and two["duration"] == pytest.approx(2 * one["duration"], rel=0.01)
+    assert two["report"]["ok"]
+    a = client.post("/api/check", json={"graph": short_open()}).json()
+    b = client.post("/api/check", json={"graph": short_open(), "laps": 3}).json()
+    assert b["laps"] == 1 and b["frames"] == a["frames"]  # an open path is walked once
+
+
+def test_bvh_is_the_walk_as_a_download(client: TestClient) -> None:
+    import bvhio
+
+    r = client.post("/api/bvh", json={"graph": short_open(), "gait": "trot", "speed": 1.5})
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/plain")
+    assert r.headers["content-disposition"] == 'attachment; filename="walk.bvh"'
+    text = r.text
+    assert text.startswith("HIERARCHY\nROOT root")
+    frames = int(text.split("Frames:")[1].split()[0])
+    check = client.post("/api/check", json={"graph": short_open(), "gait": "trot", "speed": 1.5})
+    assert frames == check.json()["frames"]
+    tmp = FilePath(client.app.state.folder.name) / "read-back.bvh"
+    tmp.write_text(text)
+    try:
+        root = bvhio.readAsHierarchy(str(tmp))
+        assert len(root.layout()) == 31  # every joint of the skeleton
+    finally:
+        tmp.unlink()
+
+
+# ------------------------------------------------------------------ render jobs
+
+
+def wait_for(client: TestClient, url: str, timeout: float = 120) -> dict:
+    deadline = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < deadline:
+        info = client.get(url).json()
+        seen.append((info["state"], info["done"]))
+        if info["state"] in ("done", "failed"):
+            info["seen"] = seen
+            return info
+        time.sleep(0.05)
+    raise AssertionError(f"render did not finish: {seen[-3:]}")
+
+
+def test_render_makes_an_mp4_in_the_servers_own_folder() -> None:
+    with TestClient(create_app(), raise_server_exceptions=False) as c:
+        folder = FilePath(c.app.state.folder.name)
+        req = {"graph": short_open(), "width": 160, "height": 96, "camera": "chase"}
+        r = c.post("/api/render", json=req)
+        assert r.status_code == 202, r.content
+        job = r.json()
+        assert job["state"] in ("queued", "running") and job["url"] is None
+        frames = c.post("/api/check", json={"graph": short_open()}).json()["frames"]
+        assert job["total"] == frames  # the editor renders at the walk's own 30 fps
+        done = wait_for(c, job["status_url"])
+        assert done["state"] == "done" and done["done"] == done["total"] == frames, done
+        dones = [d for _, d in done["seen"]]
+        assert dones == sorted(dones)  # progress only goes forward
+        v = c.get(done["url"])
+        assert v.status_code == 200 and v.headers["content-type"] == "video/mp4"
+        assert v.headers["content-disposition"] == 'attachment; filename="walk.mp4"'
+        assert v.content[4:8] == b"ftyp" and len(v.content) > 5000
+        files = list(folder.iterdir())
+        assert [f.name for f in files] == [f"{job['id']}.mp4"]  # nothing else, nowhere else
+    assert not folder.exists()  # the server cleans its folder when it stops
+
+
+@pytest.mark.parametrize(
+    ("req", "message"),
+    [
+        ({"width": 161}, "even 'width' and 'height'"),
+        ({"width": 32}, "'width' must be between 64 and 1920"),
+        ({"height": 100.5}, "whole numbers of pixels"),
+        ({"camera": "drone"}, "'camera' must be one of follow, chase, top, fixed"),
+        ({"graph": fig2(), "laps": 6}, "renders at most 300 s"),
+        ({"fps": 60}, "unknown field 'fps'"),
+    ],
+)
+def test_render_errors(client: TestClient, req: dict, message: str) -> None:
+    assert message in error_of(client.post("/api/render", json={"graph": short_open()} | req))
+
+
+def test_unknown_render_job_is_404(client: TestClient) -> None:
+    assert "no render job 'nope'" in error_of(client.get("/api/render/nope"), 404)
+    assert "no render job 'nope'" in error_of(client.get("/api/render/nope/video"), 404)
+
+
+# ------------------------------------------------------------------ OpenAPI
+
+
+def test_openapi_documents_every_endpoint_and_its_body(client: TestClient) -> None:
+    spec = client.get("/openapi.json").json()
+    paths = spec["paths"]
+    for url, model in (("/api/path", "GraphDoc"), ("/api/save", "GraphDoc"),
+                       ("/api/walk", "WalkRequest"), ("/api/check", "WalkRequest"),
+                       ("/api/bvh", "WalkRequest"), ("/api/render", "RenderRequest")):  # fmt: skip
+        body = paths[url]["post"]["requestBody"]["content"]["application/json"]["schema"]
+        assert body == {"$ref": f"#/components/schemas/{model}"}, url
+        assert "400" in paths[url]["post"]["responses"], url
+    for url in ("/api/examples", "/api/initial", "/api/example/{name}", "/api/render/{job_id}",
+                "/api/render/{job_id}/video"):  # fmt: skip
+        assert "get" in paths[url]
+    schemas = spec["components"]["schemas"]
+    for name in ("GraphDoc", "CircleDoc", "WalkRequest", "RenderRequest", "ApiError"):
+        assert name in schemas
+    refs = {v for v in _values(spec) if isinstance(v, str) and v.startswith("#/")}
+    for ref in refs:  # every reference resolves inside the document
+        node = spec
+        for part in ref[2:].split("/"):
+            node = node[part]
+    assert client.get("/docs").status_code == 200
+
+
+def _values(node):
+    if isinstance(node, dict):
+        for v in node.values():
+            yield v
+            yield from _values(v)
+    elif isinstance(node, list):
+        for v in node:
+            yield from _values(v)
+
+
+def test_the_documented_schema_matches_what_the_library_reads() -> None:
+    from quadwalk.path import io
+
+    assert set(GraphDoc.model_fields) == io._KEYS
+    assert set(GraphDoc.model_fields["circles"].annotation.__args__[0].model_fields) == (
+        io._CIRCLE_KEYS
+    )
+    for name in ("fig2", "figure8", "open"):
+        GraphDoc.model_validate(json.loads(example_file(name).read_text()))
+    WalkRequest.model_validate({"graph": fig2(), "speed": 1.2, "gait": "trot", "laps": 2})
+    RenderRequest.model_validate({"graph": fig2(), "width": 640, "height": 360})
+
+
+# ------------------------------------------------------------------ no 500s, whatever comes
+
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-10**6, 10**6)
+    | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=8),
+    lambda kids: st.lists(kids, max_size=4)
+    | st.dictionaries(st.text(max_size=8), kids, max_size=4),
+    max_leaves=12,
+)  # fmt: skip
+numbers = st.one_of(st.floats(-20, 20), st.integers(-3, 3), st.sampled_from([0, -1, 1e300]))
+circle = st.fixed_dictionaries(
+    {"center": st.one_of(st.lists(numbers, min_size=2, max_size=2), json_values),
+     "radius": st.one_of(st.floats(0.05, 4), numbers, json_values)},
+    optional={"sense": st.sampled_from(["cw", "ccw", "x", 1])},
+)  # fmt: skip
+graph_doc = st.fixed_dictionaries(
+    {"circles": st.lists(circle, min_size=0, max_size=5)},
+    optional={
+        "tangents": st.lists(st.sampled_from(["internal", "external", "other", 3]), max_size=6),
+        "closed": st.one_of(st.booleans(), json_values),
+        "first_sense": st.sampled_from(["cw", "ccw", "up"]),
+        "start_angle": numbers,
+        "name": json_values,
+        "extra": json_values,
+    },
+)
+walk_req = st.fixed_dictionaries(
+    {"graph": st.one_of(graph_doc, json_values)},
+    optional={"speed": st.one_of(st.floats(0.05, 3), json_values), "gait": st.sampled_from(
+        ["walk", "trot", "pace", "gallop", 1]), "size": st.one_of(st.floats(0.3, 2), json_values),
+        "laps": st.one_of(st.floats(0.1, 2), json_values)},
+)  # fmt: skip
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(body=st.one_of(graph_doc, json_values, st.binary(max_size=40)))
+def test_no_500_from_any_path_body(client: TestClient, body) -> None:
+    raw = body if isinstance(body, bytes) else json.dumps(body).encode()
+    for url in ("/api/path", "/api/save"):
+        r = client.post(url, content=raw, headers={"content-type": "application/json"})
+        assert r.status_code in (200, 400), (url, raw, r.content[:300])
+        if r.status_code == 400:
+            error_of(r)
+
+
+@st.composite
+def plausible_walk(draw) -> dict:
+    """Graphs that mostly exist, walked by dogs that mostly can: the 200s and the reach errors."""
+    n = draw(st.integers(2, 4))
+    xs = [
+        sum(draw(st.lists(st.floats(2.0, 6.0), min_size=n, max_size=n))[: i + 1]) for i in range(n)
+    ]
+    circles = [{"center": [x, draw(st.floats(-2, 2))], "radius": draw(st.floats(0.2, 1.6))}
+               for x in xs]  # fmt: skip
+    closed = draw(st.booleans())
+    kinds = st.sampled_from(["external", "internal"])
+    tangents = draw(
+        st.lists(kinds, min_size=n if closed else n - 1, max_size=n if closed else n - 1)
+    )
+    return {
+        "graph": {"circles": circles, "tangents": tangents, "closed": closed},
+        "speed": draw(st.floats(0.2, 3.0)),
+        "gait": draw(st.sampled_from(["walk", "trot", "pace"])),
+        "size": draw(st.floats(0.4, 2.0)),
+        "laps": draw(st.floats(0.2, 1.5)),
+    }
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(body=st.one_of(walk_req, plausible_walk()))
+def test_no_500_from_any_walk_body(client: TestClient, body) -> None:
+    r = client.post("/api/check", json=body)
+    assert r.status_code in (200, 400), (body, r.content[:300])
+    if r.status_code == 400:
+        error_of(r)
+    else:
+        assert r.json()["report"]["ok"] in (True, False)

@@ -327,14 +327,13 @@ def cmd_route(args: argparse.Namespace) -> int:
 
 
 def cmd_edit(args: argparse.Namespace) -> int:
-    from quadwalk.edit.server import make_server, server_url
+    from quadwalk.edit.server import make_server
 
     server = make_server(args.file, host=args.host, port=args.port)
-    print(f"quadwalk editor on {server_url(server)} (Ctrl-C stops it)", flush=True)
-    try:
-        server.serve_forever()
-    finally:
-        server.server_close()
+    print(
+        f"quadwalk editor on {server.url} (Ctrl-C stops it; API docs {server.url}docs)", flush=True
+    )
+    server.serve_forever()
     return 0
 
 
@@ -451,7 +450,7 @@ def build_parser() -> argparse.ArgumentParser:
     ed = sub.add_parser("edit", help="the browser editor: design a path graph, watch the dog walk")
     ed.add_argument("file", nargs="?", type=FilePath, help="path graph JSON to open (default fig2)")
     ed.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
-    ed.add_argument("--port", type=int, default=8765, help="TCP port (default 8765; 0: any free)")
+    ed.add_argument("--port", type=int, default=8000, help="TCP port (default 8000; 0: any free)")
     ed.set_defaults(func=cmd_edit)
     return p
 

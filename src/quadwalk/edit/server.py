@@ -1,74 +1,287 @@
-"""The editor's HTTP API (Flask) and the static page.
+"""The editor's HTTP API (FastAPI, served by uvicorn) and its static page.
 
-Endpoints (JSON in and out; every user error is HTTP 400 with
-``{"error": "<one-line message>"}``, the library's own message):
+Endpoints (JSON in and out unless stated; OpenAPI at ``/openapi.json``, docs
+at ``/docs``):
 
-``GET  /``                  the editor page (``static/index.html``)
-``GET  /api/examples``      ``{"examples": [{"name", "title"}], "initial": name or null}``
-``GET  /api/initial``       the document the editor opens with (the FILE given, or fig2)
-``GET  /api/example/NAME``  a bundled example graph document
-``POST /api/path``          graph document -> ``{"length", "closed", "segments",
-                            "candidate_tangents", "senses"}`` (segments as ``quadwalk path --json``)
-``POST /api/walk``          ``{"graph", "speed", "gait", "size"}`` -> one lap as GLB
-                            (``model/gltf-binary``); the motion metrics and a summary in the
-                            ``X-Quadwalk-Check`` header (compact JSON)
-``POST /api/check``         the same request -> the metrics and summary as JSON
-``POST /api/save``          graph document -> the validated document as a JSON download
+``GET  /``                      the editor page (``static/index.html``)
+``GET  /static/...``            the page's files (nothing outside ``static/``)
+``GET  /api/examples``          the bundled example graphs
+``GET  /api/initial``           the document the editor opens with (FILE, or fig2)
+``GET  /api/example/{name}``    one bundled example graph document
+``POST /api/path``              graph document -> segments, candidate tangents, senses
+``POST /api/walk``              walk request -> the walk as GLB (``model/gltf-binary``);
+                                its metrics in the ``X-Quadwalk-Check`` header
+``POST /api/check``             walk request -> the metrics as JSON
+``POST /api/bvh``               walk request -> the walk as BVH (attachment)
+``POST /api/render``            render request -> 202 and a job; the MP4 is made in the
+                                background into the server's own temporary folder
+``GET  /api/render/{id}``       the job's state and progress
+``GET  /api/render/{id}/video`` the finished MP4 (attachment)
+``POST /api/save``              graph document -> the validated document (attachment)
+
+Every user error is a 4xx with ``{"error", "field", "circles", "tangents",
+"segments"}``: the library's own one-line message (the same the command line
+prints) and what it names, so that the page can mark the circles in red.
+Bodies are parsed and validated by the library (:mod:`quadwalk.path.io`), not
+by pydantic: the pydantic models here only document the bodies in OpenAPI,
+which keeps one validator and one set of messages for files, command line
+and HTTP.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
+import re
 import socket
+import tempfile
+import threading
+import time
+import uuid
+from collections import OrderedDict
+from collections.abc import AsyncIterator, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path as FilePath
-from typing import Any
+from typing import Any, Literal
 
-from flask import Flask, Response, jsonify, request, send_from_directory
-from werkzeug.exceptions import HTTPException, RequestEntityTooLarge
-from werkzeug.serving import BaseWSGIServer, WSGIRequestHandler
-from werkzeug.serving import make_server as _werkzeug_server
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.openapi.utils import get_openapi
+from fastapi.responses import FileResponse, JSONResponse, Response
+from fastapi.staticfiles import StaticFiles
+from pydantic import BaseModel, ConfigDict, Field
+from starlette.concurrency import run_in_threadpool
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from quadwalk.errors import InputError
 
 DEFAULT_HOST = "127.0.0.1"
-DEFAULT_PORT = 8765
+DEFAULT_PORT = 8000
 #: Largest request body accepted, bytes (a graph of a few hundred circles fits easily).
 MAX_BODY = 256 * 1024
 #: Most circles in one graph.
 MAX_CIRCLES = 200
-#: Frame rate of the walk the editor plays.
+#: Frame rate of the walk the editor plays and exports.
 WALK_FPS = 30.0
-#: Longest walk the editor makes, seconds of animation (one lap).
+#: Longest walk the editor makes, seconds of animation.
 MAX_WALK_SECONDS = 600.0
+#: Longest walk the editor renders to MP4, seconds of animation.
+MAX_RENDER_SECONDS = 300.0
+#: Render jobs kept (older ones and their files are deleted).
+MAX_JOBS = 8
 GAITS = ("walk", "trot", "pace")
+CAMERAS = ("follow", "chase", "top", "fixed")
 EXAMPLES = ("fig2", "figure8", "open")
+WALK_FIELDS = ("graph", "speed", "gait", "size", "laps")
+RENDER_FIELDS = (*WALK_FIELDS, "width", "height", "camera")
 
 STATIC = FilePath(str(resources.files("quadwalk.edit") / "static"))
 log = logging.getLogger("quadwalk.edit")
 
 
-def _example_doc(name: str) -> dict[str, Any]:
-    from quadwalk.cli import example_file
-
-    if name not in EXAMPLES:
-        raise LookupError(f"no example named {name!r} (examples: {', '.join(EXAMPLES)})")
-    return json.loads(example_file(name).read_text())
+# ------------------------------------------------------------------ documented bodies
+# These describe the bodies for OpenAPI only; the library validates them.
 
 
-def _body() -> Any:
-    """The request's JSON body, or InputError naming what is wrong with it."""
-    raw = request.get_data(cache=False)  # raises RequestEntityTooLarge past the limit
-    if not raw:
+class CircleDoc(BaseModel):
+    """One circle of the path graph."""
+
+    model_config = ConfigDict(extra="forbid")
+    center: tuple[float, float] = Field(description="centre (x, y) on the ground, metres")
+    radius: float = Field(gt=0, description="metres")
+    sense: Literal["cw", "ccw"] | None = Field(
+        None, description="travel sense; optional when 'tangents' is given"
+    )
+
+
+class GraphDoc(BaseModel):
+    """A path graph document: the JSON format of ``quadwalk path``."""
+
+    model_config = ConfigDict(extra="forbid")
+    name: str | None = None
+    circles: list[CircleDoc] = Field(min_length=2, max_length=MAX_CIRCLES)
+    tangents: list[Literal["external", "internal"]] | None = Field(
+        None, description="kind of the tangent leaving each circle (n-1 open, n closed)"
+    )
+    first_sense: Literal["cw", "ccw"] | None = Field(None, description="sense of C1")
+    closed: bool = False
+    start_angle: float | None = Field(None, description="open graphs: degrees on C1")
+    end_angle: float | None = Field(None, description="open graphs: degrees on Cn")
+
+
+class WalkRequest(BaseModel):
+    """Which dog walks which graph, and how."""
+
+    model_config = ConfigDict(extra="forbid")
+    graph: GraphDoc
+    speed: float = Field(1.0, ge=0.05, le=10.0, description="m/s")
+    gait: Literal["walk", "trot", "pace"] = "walk"
+    size: float = Field(1.0, ge=0.2, le=5.0, description="1 = Labrador, withers 0.57 m")
+    laps: float = Field(1.0, ge=0.05, le=50.0, description="closed graphs only; else ignored")
+
+
+class RenderRequest(WalkRequest):
+    """A walk request and the video wanted."""
+
+    width: int = Field(640, ge=64, le=1920, multiple_of=2, description="pixels")
+    height: int = Field(360, ge=64, le=1080, multiple_of=2, description="pixels")
+    camera: Literal["follow", "chase", "top", "fixed"] = "follow"
+
+
+class ApiError(BaseModel):
+    """Every 4xx (and, for a bug, the 500) answer."""
+
+    error: str = Field(description="one line, naming the circle, field or value and why")
+    field: str | None = Field(None, description="e.g. 'circles[2].radius', 'tangents[1]'")
+    circles: list[int] = Field(default_factory=list, description="circles named, 1-based (C3 = 3)")
+    tangents: list[int] = Field(
+        default_factory=list, description="tangents named, 0-based into 'tangents'"
+    )
+    segments: list[str] = Field(default_factory=list, description="segments named, e.g. 'A5'")
+
+
+class PathInfo(BaseModel):
+    length: float = Field(description="metres")
+    closed: bool
+    segments: list[dict[str, Any]] = Field(description="as `quadwalk path --json`")
+    candidate_tangents: list[list[list[float]]] = Field(
+        description="every common tangent of consecutive circles: [[x0, y0], [x1, y1]]"
+    )
+    senses: list[Literal["cw", "ccw"]]
+
+
+class CheckSummary(BaseModel):
+    frames: int
+    fps: float
+    duration: float = Field(description="seconds")
+    length: float = Field(description="metres of path walked per lap")
+    speed: float
+    gait: str
+    size: float
+    laps: float
+    report: dict[str, Any] = Field(description="`quadwalk check --json`")
+
+
+class RenderJobInfo(BaseModel):
+    id: str
+    state: Literal["queued", "running", "done", "failed"]
+    done: int = Field(description="frames rendered")
+    total: int = Field(description="frames to render")
+    error: str | None = None
+    url: str | None = Field(None, description="the MP4, once done")
+    status_url: str
+    frames: int
+
+
+# ------------------------------------------------------------------ errors
+
+
+class BodyTooLargeError(Exception):
+    def __init__(self, size: int | None, limit: int) -> None:
+        got = f"{size} bytes; " if size else ""
+        super().__init__(f"request body too large ({got}the limit is {limit} bytes)")
+
+
+_CIRCLE_FIELD = re.compile(r"^C(\d+): (center|radius|sense)\b")
+_LIST_FIELD = re.compile(r"^(tangents)\[(\d+)\]")
+_TOP_FIELD = re.compile(
+    r"^'?(circles|tangents|closed|first_sense|start_angle|end_angle|name|speed|gait|size|laps"
+    r"|graph|width|height|camera)'?\b"
+)
+
+
+def error_body(message: str, n_circles: int | None = None, closed: bool = False) -> dict:
+    """What ``message`` (one of the library's) names: field, circles, tangents, segments.
+
+    ``n_circles`` and ``closed`` (of the graph the message is about, when known)
+    let a message about two circles name the tangent between them.
+    """
+    circles = {int(m) for m in re.findall(r"\bC(\d+)\b", message)}
+    segments = list(dict.fromkeys(re.findall(r"\b([AL]\d+)\b", message)))
+    tangents: set[int] = set()
+    for label in segments:
+        k = int(label[1:])
+        if label[0] == "A":
+            circles.add((k + 1) // 2)  # A(2i-1) lies on C_i
+        elif k >= 2:
+            tangents.add(k // 2 - 1)  # L(2i) leaves C_i
+    field_name = None
+    if m := _CIRCLE_FIELD.match(message):
+        field_name = f"circles[{int(m[1]) - 1}].{m[2]}"
+    elif m := _LIST_FIELD.match(message):
+        field_name = f"{m[1]}[{m[2]}]"
+        tangents.add(int(m[2]))
+    elif m := re.match(r"^C(\d+):", message):
+        field_name = f"circles[{int(m[1]) - 1}]"
+    elif m := _TOP_FIELD.match(message):
+        field_name = m[1]
+    elif m := re.match(r"^(?:unknown|missing) field '(\w+)'", message):
+        field_name = m[1]
+    if "tangent" in message and len(circles) == 2 and not segments:
+        a, b = sorted(circles)
+        if b == a + 1:
+            tangents.add(a - 1)
+        elif closed and n_circles is not None and (a, b) == (1, n_circles):
+            tangents.add(n_circles - 1)
+    return {
+        "error": message,
+        "field": field_name,
+        "circles": sorted(circles),
+        "tangents": sorted(tangents),
+        "segments": segments,
+    }
+
+
+def _graph_shape(doc: Any) -> tuple[int | None, bool]:
+    if isinstance(doc, dict):
+        if isinstance(doc.get("graph"), dict):
+            doc = doc["graph"]
+        circles = doc.get("circles")
+        return (len(circles) if isinstance(circles, list) else None), doc.get("closed") is True
+    return None, False
+
+
+class _GraphInputError(InputError):
+    """An InputError about a known graph (so the tangent between two circles can be named)."""
+
+    def __init__(self, message: str, shape: tuple[int | None, bool]) -> None:
+        super().__init__(message)
+        self.shape = shape
+
+
+# ------------------------------------------------------------------ validation
+
+
+async def read_json(request: Request, limit: int) -> Any:
+    """The request's JSON body, or InputError / BodyTooLargeError naming what is wrong."""
+    declared = request.headers.get("content-length")
+    if declared is not None and declared.isdigit() and int(declared) > limit:
+        raise BodyTooLargeError(int(declared), limit)
+    chunks, total = [], 0
+    async for chunk in request.stream():  # a lying or missing length is caught here
+        total += len(chunk)
+        if total > limit:
+            raise BodyTooLargeError(None, limit)
+        chunks.append(chunk)
+    raw = b"".join(chunks)
+    if not raw.strip():
         raise InputError("empty request body: expected a JSON object")
     try:
-        return json.loads(raw.decode("utf-8"))
+        return json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
     except UnicodeDecodeError:
         raise InputError("request body is not UTF-8 text") from None
     except json.JSONDecodeError as e:
         raise InputError(f"invalid JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
+    except RecursionError:
+        raise InputError("invalid JSON: nested too deeply") from None
+
+
+def _no_constant(name: str) -> Any:
+    raise InputError(f"invalid JSON: {name} is not a JSON number")
 
 
 def _graph(doc: Any):  # -> PathGraph
@@ -79,7 +292,20 @@ def _graph(doc: Any):  # -> PathGraph
             raise InputError(
                 f"too many circles: {len(doc['circles'])} (the editor takes at most {MAX_CIRCLES})"
             )
-    return path_graph_from_dict(doc)
+    try:
+        return path_graph_from_dict(doc)
+    except InputError as e:
+        raise _GraphInputError(str(e), _graph_shape(doc)) from None
+
+
+def _path(doc: Any):  # -> (PathGraph, Path)
+    from quadwalk.path import build_path
+
+    graph = _graph(doc)
+    try:
+        return graph, build_path(graph)
+    except InputError as e:
+        raise _GraphInputError(str(e), _graph_shape(doc)) from None
 
 
 def _number(req: dict[str, Any], key: str, default: float, lo: float, hi: float) -> float:
@@ -91,147 +317,454 @@ def _number(req: dict[str, Any], key: str, default: float, lo: float, hi: float)
     return float(v)
 
 
-def _walk_request(req: Any):  # -> (graph, path, speed, gait, size)
-    from quadwalk.path import build_path
+def _choice(req: dict[str, Any], key: str, default: str, options: tuple[str, ...]) -> str:
+    v = req.get(key, default)
+    if not isinstance(v, str) or v not in options:
+        raise InputError(f"{key!r} must be one of {', '.join(options)}, got {json.dumps(v)}")
+    return v
 
+
+@dataclass(frozen=True)
+class WalkSpec:
+    """A validated walk request."""
+
+    graph: Any  # PathGraph
+    path: Any  # Path
+    speed: float
+    gait: str
+    size: float
+    laps: float
+
+    @property
+    def duration(self) -> float:
+        """Seconds of walking asked for (before any standing start and stop)."""
+        return self.path.total_length * self.laps / self.speed
+
+
+def walk_spec(req: Any, fields: tuple[str, ...] = WALK_FIELDS) -> WalkSpec:
+    """Validate a walk request body (InputError naming the field otherwise)."""
     if not isinstance(req, dict):
-        raise InputError('expected a JSON object {"graph": {...}, "speed", "gait", "size"}')
-    unknown = sorted(set(req) - {"graph", "speed", "gait", "size"})
+        raise InputError('expected a JSON object {"graph": {...}, "speed", "gait", "size", "laps"}')
+    unknown = sorted(set(req) - set(fields))
     if unknown:
-        raise InputError(f"unknown field {unknown[0]!r} (known: gait, graph, size, speed)")
+        raise InputError(f"unknown field {unknown[0]!r} (known: {', '.join(sorted(fields))})")
     if "graph" not in req:
         raise InputError("missing field 'graph' (the path graph document)")
-    graph = _graph(req["graph"])
-    path = build_path(graph)
+    graph, path = _path(req["graph"])
     speed = _number(req, "speed", 1.0, 0.05, 10.0)
     size = _number(req, "size", 1.0, 0.2, 5.0)
-    gait = req.get("gait", "walk")
-    if gait not in GAITS:
-        raise InputError(f"'gait' must be one of {', '.join(GAITS)}, got {json.dumps(gait)}")
-    seconds = path.total_length / speed
-    if seconds > MAX_WALK_SECONDS:
+    laps = _number(req, "laps", 1.0, 0.05, 50.0) if graph.closed else 1.0
+    gait = _choice(req, "gait", "walk", GAITS)
+    spec = WalkSpec(graph, path, speed, gait, size, laps)
+    if spec.duration > MAX_WALK_SECONDS:
         raise InputError(
-            f"the path is {path.total_length:.0f} m long: at {speed:g} m/s one lap takes "
-            f"{seconds / 60:.0f} min; the editor walks at most {MAX_WALK_SECONDS / 60:.0f} min"
+            f"the walk is {path.total_length * laps:.0f} m long: at {speed:g} m/s it takes "
+            f"{spec.duration / 60:.0f} min; the editor walks at most "
+            f"{MAX_WALK_SECONDS / 60:.0f} min"
         )
-    return graph, path, speed, gait, size
+    return spec
 
 
-def _walk(req: Any) -> tuple[Any, dict[str, Any]]:
-    """The Animation of a walk request and its check summary."""
+def make_walk(spec: WalkSpec):  # -> Animation
     from quadwalk.animate import walk
+
+    try:
+        return walk(
+            spec.graph,
+            speed=spec.speed,
+            gait=spec.gait,
+            fps=WALK_FPS,
+            laps=spec.laps,
+            size=spec.size,
+        )
+    except InputError as e:  # ReachError names the segment: say which circle it is on
+        shape = (len(spec.graph.circles), spec.graph.closed)
+        raise _GraphInputError(str(e), shape) from None
+
+
+def summary(spec: WalkSpec, anim: Any) -> dict[str, Any]:
     from quadwalk.metrics import check
 
-    graph, path, speed, gait, size = _walk_request(req)
-    anim = walk(graph, speed=speed, gait=gait, fps=WALK_FPS, laps=1.0, size=size)
-    report = check(anim)
-    summary = {
+    return {
         "frames": int(anim.n_frames),
         "fps": float(anim.fps),
         "duration": float(anim.time[-1] - anim.time[0]),
-        "length": float(path.total_length),
-        "speed": speed,
-        "gait": gait,
-        "size": size,
-        "report": report.to_dict(),
+        "length": float(spec.path.total_length),
+        "speed": spec.speed,
+        "gait": spec.gait,
+        "size": spec.size,
+        "laps": spec.laps,
+        "report": check(anim).to_dict(),
     }
-    return anim, summary
 
 
-def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BODY) -> Flask:
-    """The editor's Flask app; ``initial`` is the graph document it opens with."""
-    app = Flask(__name__, static_folder=None)
-    app.config["MAX_CONTENT_LENGTH"] = max_body
-    app.json.sort_keys = False  # type: ignore[attr-defined]
-    start = initial if initial is not None else _example_doc("fig2")
+# ------------------------------------------------------------------ render jobs
 
-    @app.errorhandler(InputError)
-    def _input_error(e: InputError) -> tuple[Response, int]:
-        return jsonify(error=str(e)), 400
 
-    @app.errorhandler(RequestEntityTooLarge)
-    def _too_large(e: RequestEntityTooLarge) -> tuple[Response, int]:
-        n = request.content_length
-        got = f"{n} bytes; " if n else ""
-        return jsonify(error=f"request body too large ({got}the limit is {max_body} bytes)"), 413
+@dataclass
+class RenderJob:
+    id: str
+    total: int
+    file: FilePath
+    state: str = "queued"
+    done: int = 0
+    error: str | None = None
+    created: float = field(default_factory=time.monotonic)
 
-    @app.errorhandler(HTTPException)
-    def _http_error(e: HTTPException) -> tuple[Response, int]:
-        return jsonify(error=f"{e.code} {e.name}: {e.description}"), e.code or 500
+    def info(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "state": self.state,
+            "done": self.done,
+            "total": self.total,
+            "error": self.error,
+            "url": f"/api/render/{self.id}/video" if self.state == "done" else None,
+            "status_url": f"/api/render/{self.id}",
+            "frames": self.total,
+        }
 
-    @app.errorhandler(Exception)
-    def _bug(e: Exception) -> tuple[Response, int]:
-        log.exception("unexpected error in %s", request.path)
-        return jsonify(error=f"internal error: {type(e).__name__}: {e}".splitlines()[0]), 500
 
-    @app.get("/")
-    def index() -> Response:
-        return send_from_directory(STATIC, "index.html", max_age=0)
+class RenderJobs:
+    """MP4 renders run one at a time on a worker thread, into the server's own folder."""
 
-    @app.get("/static/<path:name>")
-    def static_file(name: str) -> Response:
-        return send_from_directory(STATIC, name, max_age=0)
+    def __init__(self, folder: FilePath, max_jobs: int = MAX_JOBS) -> None:
+        self.folder = folder
+        self.max_jobs = max_jobs
+        self.jobs: OrderedDict[str, RenderJob] = OrderedDict()
+        self.lock = threading.Lock()
+        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="quadwalk-render")
 
-    @app.get("/api/examples")
-    def examples() -> Response:
-        items = [{"name": n, "title": _example_doc(n).get("name", n)} for n in EXAMPLES]
-        return jsonify(examples=items, initial=None if initial is not None else "fig2")
+    def submit(self, spec: WalkSpec, size: tuple[int, int], camera: str) -> RenderJob:
+        from quadwalk.render.video import frame_indices
 
-    @app.get("/api/initial")
-    def initial_doc() -> Response:
-        return jsonify(start)
+        anim = make_walk(spec)
+        job_id = uuid.uuid4().hex
+        job = RenderJob(job_id, len(frame_indices(anim, WALK_FPS)), self.folder / f"{job_id}.mp4")
+        with self.lock:
+            self.jobs[job_id] = job
+            while len(self.jobs) > self.max_jobs:
+                _, old = self.jobs.popitem(last=False)
+                if old.state in ("done", "failed"):
+                    old.file.unlink(missing_ok=True)
+                else:  # still wanted by someone: keep it, drop nothing more
+                    self.jobs[old.id] = old
+                    self.jobs.move_to_end(old.id, last=False)
+                    break
+        self.pool.submit(self._run, job, anim, size, camera)
+        return job
 
-    @app.get("/api/example/<name>")
-    def example(name: str) -> Response | tuple[Response, int]:
+    def _run(self, job: RenderJob, anim: Any, size: tuple[int, int], camera: str) -> None:
+        from quadwalk.render.video import render_video
+
+        job.state = "running"
+
+        def on_frame(done: int, total: int) -> None:
+            job.done, job.total = done, total
+
         try:
-            return jsonify(_example_doc(name))
-        except LookupError as e:
-            return jsonify(error=str(e)), 404
+            render_video(
+                anim, job.file, size=size, camera=camera, fps=WALK_FPS, progress=False,
+                on_frame=on_frame,
+            )  # fmt: skip
+            job.state = "done"
+        except Exception as e:  # a failed render is the job's state, not a crash
+            log.exception("render %s failed", job.id)
+            job.error = f"{type(e).__name__}: {e}".splitlines()[0]
+            job.state = "failed"
 
-    @app.post("/api/path")
-    def path_info() -> Response:
+    def get(self, job_id: str) -> RenderJob:
+        with self.lock:
+            job = self.jobs.get(job_id)
+        if job is None:
+            raise LookupError(f"no render job {job_id!r} (finished jobs are kept {self.max_jobs})")
+        return job
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
+# ------------------------------------------------------------------ the app
+
+
+def _example_doc(name: str) -> dict[str, Any]:
+    from quadwalk.cli import example_file
+
+    if name not in EXAMPLES:
+        raise LookupError(f"no example named {name!r} (examples: {', '.join(EXAMPLES)})")
+    return json.loads(example_file(name).read_text())
+
+
+def _error(status: int, body: dict[str, Any]) -> JSONResponse:
+    return JSONResponse(body, status_code=status)
+
+
+def _plain(status: int, message: str) -> JSONResponse:
+    return _error(status, error_body(message))
+
+
+ERRORS: dict[int | str, dict[str, Any]] = {
+    400: {"model": ApiError, "description": "invalid body: the message names the field"},
+    413: {"model": ApiError, "description": "body over the size limit"},
+}
+
+
+def _body_doc(model: type[BaseModel]) -> dict[str, Any]:
+    ref = {"$ref": f"#/components/schemas/{model.__name__}"}
+    return {"requestBody": {"required": True, "content": {"application/json": {"schema": ref}}}}
+
+
+def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BODY) -> FastAPI:
+    """The editor's app; ``initial`` is the graph document it opens with (default fig2)."""
+    start = initial if initial is not None else _example_doc("fig2")
+    folder = tempfile.TemporaryDirectory(prefix="quadwalk-edit-")  # removed when collected
+    jobs = RenderJobs(FilePath(folder.name))
+    meshes: OrderedDict[float, Any] = OrderedDict()  # dog size -> DogMesh (60 ms to build)
+    mesh_lock = threading.Lock()
+
+    @contextlib.asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        yield
+        jobs.close()
+        folder.cleanup()
+
+    app = FastAPI(
+        title="quadwalk editor API",
+        version="1",
+        summary="Validate path graphs, walk the dog along them, export and render the walk.",
+        lifespan=lifespan,
+    )
+    app.state.folder = folder
+    app.state.jobs = jobs
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            schema = get_openapi(
+                title=app.title, version=app.version, summary=app.summary, routes=app.routes
+            )
+            comps = schema.setdefault("components", {}).setdefault("schemas", {})
+            for model in (GraphDoc, WalkRequest, RenderRequest):
+                s = model.model_json_schema(ref_template="#/components/schemas/{model}")
+                comps.update(s.pop("$defs", {}))
+                comps[model.__name__] = s
+            app.openapi_schema = schema
+        return app.openapi_schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
+
+    @app.exception_handler(InputError)
+    async def _input_error(request: Request, e: InputError) -> JSONResponse:
+        n, closed = getattr(e, "shape", (None, False))
+        return _error(400, error_body(str(e), n, closed))
+
+    @app.exception_handler(BodyTooLargeError)
+    async def _too_large(request: Request, e: BodyTooLargeError) -> JSONResponse:
+        return _plain(413, str(e))
+
+    @app.exception_handler(LookupError)
+    async def _not_found(request: Request, e: LookupError) -> JSONResponse:
+        return _plain(404, str(e.args[0]) if e.args else "not found")
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(request: Request, e: StarletteHTTPException) -> JSONResponse:
+        return _plain(e.status_code, f"{e.status_code}: {e.detail}")
+
+    @app.exception_handler(RequestValidationError)
+    async def _invalid(request: Request, e: RequestValidationError) -> JSONResponse:
+        first = e.errors()[0] if e.errors() else {"loc": (), "msg": "invalid request"}
+        where = ".".join(str(p) for p in first.get("loc", ()))
+        return _plain(400, f"{where}: {first.get('msg')}" if where else str(first.get("msg")))
+
+    @app.exception_handler(Exception)
+    async def _bug(request: Request, e: Exception) -> JSONResponse:
+        log.exception("unexpected error in %s", request.url.path)
+        return _plain(500, f"internal error: {type(e).__name__}: {e}".splitlines()[0])
+
+    @app.middleware("http")
+    async def _log_failures(request: Request, call_next: Any) -> Response:
+        response = await call_next(request)
+        if response.status_code >= 400:
+            log.warning("%s %s -> %d", request.method, request.url.path, response.status_code)
+        return response
+
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+
+    @app.get("/", include_in_schema=False)
+    async def index() -> FileResponse:
+        return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-cache"})
+
+    @app.get("/api/examples", summary="The bundled example graphs")
+    async def examples() -> dict[str, Any]:
+        items = [{"name": n, "title": _example_doc(n).get("name", n)} for n in EXAMPLES]
+        return {"examples": items, "initial": None if initial is not None else "fig2"}
+
+    @app.get("/api/initial", summary="The graph document the editor opens with")
+    async def initial_doc() -> dict[str, Any]:
+        return start
+
+    @app.get("/api/example/{name}", summary="A bundled example graph", responses={404: ERRORS[400]})
+    async def example(name: str) -> dict[str, Any]:
+        return _example_doc(name)
+
+    def path_info(doc: Any) -> dict[str, Any]:
         from quadwalk.cli import path_segments_json
-        from quadwalk.path import build_path
         from quadwalk.path.graph import SENSE_NAMES
         from quadwalk.render.plots import candidate_tangents
 
-        graph = _graph(_body())
-        path = build_path(graph)
-        return jsonify(
-            length=float(path.total_length),
-            closed=graph.closed,
-            segments=path_segments_json(path),
-            candidate_tangents=candidate_tangents(graph).tolist(),
-            senses=[SENSE_NAMES[c.sense] for c in graph.circles],
+        graph, path = _path(doc)
+        return {
+            "length": float(path.total_length),
+            "closed": graph.closed,
+            "segments": path_segments_json(path),
+            "candidate_tangents": candidate_tangents(graph).tolist(),
+            "senses": [SENSE_NAMES[c.sense] for c in graph.circles],
+        }
+
+    @app.post(
+        "/api/path",
+        summary="Validate a path graph: its segments, or what is wrong",
+        response_model=PathInfo,
+        responses=ERRORS,
+        openapi_extra=_body_doc(GraphDoc),
+    )
+    async def path_endpoint(request: Request) -> Any:
+        return await run_in_threadpool(path_info, await read_json(request, max_body))
+
+    def glb_of(spec: WalkSpec) -> tuple[bytes, dict[str, Any]]:
+        from quadwalk.export.gltf import gltf_document
+        from quadwalk.export.mesh import dog_mesh
+
+        anim = make_walk(spec)
+        with mesh_lock:
+            mesh = meshes.get(spec.size)
+            if mesh is None:
+                mesh = meshes[spec.size] = dog_mesh(anim.skeleton)
+                while len(meshes) > 8:
+                    meshes.popitem(last=False)
+        glb = b"".join(gltf_document(anim, mesh).save_to_bytes())
+        return glb, summary(spec, anim)
+
+    @app.post(
+        "/api/walk",
+        summary="Walk the dog: the animation as a skinned GLB",
+        response_class=Response,
+        responses={200: {"content": {"model/gltf-binary": {}}}, **ERRORS},
+        openapi_extra=_body_doc(WalkRequest),
+    )
+    async def walk_endpoint(request: Request) -> Response:
+        spec = walk_spec(await read_json(request, max_body))
+        glb, info = await run_in_threadpool(glb_of, spec)
+        return Response(
+            glb,
+            media_type="model/gltf-binary",
+            headers={
+                "X-Quadwalk-Check": json.dumps(info, separators=(",", ":")),
+                "Cache-Control": "no-store",
+                "Content-Disposition": 'inline; filename="walk.glb"',
+            },
         )
 
-    @app.post("/api/walk")
-    def walk_glb() -> Response:
-        from quadwalk.export.gltf import gltf_document
+    @app.post(
+        "/api/check",
+        summary="Walk the dog: its motion metrics",
+        response_model=CheckSummary,
+        responses=ERRORS,
+        openapi_extra=_body_doc(WalkRequest),
+    )
+    async def check_endpoint(request: Request) -> Any:
+        spec = walk_spec(await read_json(request, max_body))
+        return await run_in_threadpool(lambda: summary(spec, make_walk(spec)))
 
-        anim, summary = _walk(_body())
-        glb = b"".join(gltf_document(anim).save_to_bytes())
-        resp = Response(glb, mimetype="model/gltf-binary")
-        resp.headers["X-Quadwalk-Check"] = json.dumps(summary, separators=(",", ":"))
-        resp.headers["Cache-Control"] = "no-store"
-        return resp
+    def bvh_of(spec: WalkSpec) -> bytes:
+        from quadwalk.export.bvh import export_bvh
 
-    @app.post("/api/check")
-    def check_json() -> Response:
-        _, summary = _walk(_body())
-        return jsonify(summary)
+        anim = make_walk(spec)
+        with tempfile.TemporaryDirectory(dir=folder.name) as tmp:
+            out = FilePath(tmp) / "walk.bvh"
+            export_bvh(anim, out)
+            return out.read_bytes()
 
-    @app.post("/api/save")
-    def save() -> Response:
+    @app.post(
+        "/api/bvh",
+        summary="Walk the dog: the skeleton motion as BVH",
+        response_class=Response,
+        responses={200: {"content": {"text/plain": {}}}, **ERRORS},
+        openapi_extra=_body_doc(WalkRequest),
+    )
+    async def bvh_endpoint(request: Request) -> Response:
+        spec = walk_spec(await read_json(request, max_body))
+        data = await run_in_threadpool(bvh_of, spec)
+        return Response(
+            data,
+            media_type="text/plain; charset=utf-8",
+            headers={"Content-Disposition": 'attachment; filename="walk.bvh"'},
+        )
+
+    @app.post(
+        "/api/render",
+        summary="Render the walk to MP4 in the background",
+        status_code=202,
+        response_model=RenderJobInfo,
+        responses=ERRORS,
+        openapi_extra=_body_doc(RenderRequest),
+    )
+    async def render_endpoint(request: Request) -> Any:
+        req = await read_json(request, max_body)
+        spec = walk_spec(req, RENDER_FIELDS)
+        width = int(_number(req, "width", 640, 64, 1920))
+        height = int(_number(req, "height", 360, 64, 1080))
+        if width != req.get("width", 640) or height != req.get("height", 360):
+            raise InputError("'width' and 'height' must be whole numbers of pixels")
+        if width % 2 or height % 2:
+            raise InputError(f"MP4 needs an even 'width' and 'height', got {width}x{height}")
+        camera = _choice(req, "camera", "follow", CAMERAS)
+        if spec.duration > MAX_RENDER_SECONDS:
+            raise InputError(
+                f"the walk takes {spec.duration:.0f} s: the editor renders at most "
+                f"{MAX_RENDER_SECONDS:.0f} s (fewer laps or a faster walk)"
+            )
+        job = await run_in_threadpool(jobs.submit, spec, (width, height), camera)
+        return job.info()
+
+    @app.get(
+        "/api/render/{job_id}",
+        summary="A render job's state and progress",
+        response_model=RenderJobInfo,
+        responses={404: ERRORS[400]},
+    )
+    async def render_status(job_id: str) -> Any:
+        return jobs.get(job_id).info()
+
+    @app.get(
+        "/api/render/{job_id}/video",
+        summary="The rendered MP4",
+        response_class=FileResponse,
+        responses={200: {"content": {"video/mp4": {}}}, 404: ERRORS[400], 409: ERRORS[400]},
+    )
+    async def render_video_file(job_id: str) -> Response:
+        job = jobs.get(job_id)
+        if job.state != "done":
+            msg = job.error if job.state == "failed" else f"the render is {job.state}"
+            return _plain(409, f"render {job_id}: {msg}")
+        return FileResponse(job.file, media_type="video/mp4", filename="walk.mp4")
+
+    @app.post(
+        "/api/save",
+        summary="The validated graph document, as a download",
+        responses={200: {"content": {"application/json": {}}}, **ERRORS},
+        openapi_extra=_body_doc(GraphDoc),
+    )
+    async def save(request: Request) -> Response:
         from quadwalk.path import path_graph_to_dict
 
-        doc = _body()
+        doc = await read_json(request, max_body)
         out = path_graph_to_dict(_graph(doc))
         if isinstance(doc.get("name"), str):
             out = {"name": doc["name"]} | out
-        resp = Response(json.dumps(out, indent=2) + "\n", mimetype="application/json")
-        resp.headers["Content-Disposition"] = 'attachment; filename="path-graph.json"'
-        return resp
+        return Response(
+            json.dumps(out, indent=2) + "\n",
+            media_type="application/json",
+            headers={"Content-Disposition": 'attachment; filename="path-graph.json"'},
+        )
 
     return app
 
@@ -246,18 +779,65 @@ def load_initial(file: str | FilePath | None) -> dict[str, Any] | None:
     return json.loads(FilePath(file).read_text())
 
 
-class _Handler(WSGIRequestHandler):
-    """Logs only failed requests (the page makes one or two per edit)."""
+class EditorServer:
+    """The editor served by uvicorn on a socket bound before serving.
 
-    def log_request(self, code: int | str = "-", size: int | str = "-") -> None:
-        if str(code).isdigit() and int(code) >= 400:
-            super().log_request(code, size)
+    ``serve_forever()`` blocks (Ctrl-C stops it); as a context manager it
+    serves on a background thread until the block ends.
+    """
+
+    def __init__(self, app: FastAPI, sock: socket.socket) -> None:
+        import uvicorn
+
+        self.app = app
+        self.socket = sock
+        config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on")
+        self._server = uvicorn.Server(config)
+        self._thread: threading.Thread | None = None
+
+    @property
+    def host(self) -> str:
+        return self.socket.getsockname()[0]
+
+    @property
+    def port(self) -> int:
+        return int(self.socket.getsockname()[1])
+
+    @property
+    def url(self) -> str:
+        host = self.host
+        shown = f"[{host}]" if ":" in host else host
+        return f"http://{shown}:{self.port}/"
+
+    def serve_forever(self) -> None:
+        try:
+            self._server.run(sockets=[self.socket])
+        finally:
+            self.socket.close()
+
+    def stop(self) -> None:
+        self._server.should_exit = True
+
+    def __enter__(self) -> EditorServer:
+        self._thread = threading.Thread(target=self.serve_forever, daemon=True)
+        self._thread.start()
+        deadline = time.monotonic() + 30
+        while not self._server.started:
+            if not self._thread.is_alive() or time.monotonic() > deadline:
+                raise RuntimeError("the editor server did not start")
+            time.sleep(0.01)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+        if self._thread is not None:
+            self._thread.join(timeout=10)
 
 
 def make_server(
     file: str | FilePath | None = None, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT
-) -> BaseWSGIServer:
-    """A threaded HTTP server of the editor (``port`` 0: a free port); call ``serve_forever``."""
+) -> EditorServer:
+    """The editor on ``host:port`` (``port`` 0: a free one), bound but not yet serving."""
     app = create_app(load_initial(file))
     import quadwalk.animate
     import quadwalk.export.gltf
@@ -265,21 +845,38 @@ def make_server(
     import quadwalk.render.plots  # noqa: F401  (imported now: the first edit answers at once)
 
     try:
-        if port:  # werkzeug exits the process on a busy port: find out first
-            family, kind, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
-            with socket.socket(family, kind) as probe:
-                probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-                probe.bind(address)
-        return _werkzeug_server(host, port, app, threaded=True, request_handler=_Handler)
+        family, kind, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+        sock = socket.socket(family, kind)
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            sock.bind(address)
+            sock.listen(128)
+        except OSError:
+            sock.close()
+            raise
     except socket.gaierror as e:
         raise InputError(f"cannot listen on {host}:{port}: {e.strerror or e}") from None
     except OSError as e:
         raise InputError(
             f"cannot listen on {host}:{port}: {e.strerror or e} (try --port)"
         ) from None
+    return EditorServer(app, sock)
 
 
-def server_url(server: BaseWSGIServer) -> str:
-    host = server.host
-    shown = f"[{host}]" if ":" in host else host
-    return f"http://{shown}:{server.port}/"
+@contextlib.contextmanager
+def serving(file: str | FilePath | None = None, host: str = DEFAULT_HOST) -> Iterator[str]:
+    """Serve the editor on a free port of ``host`` for the block; yields its URL."""
+    with make_server(file, host, 0) as server:
+        yield server.url
+
+
+__all__ = [
+    "DEFAULT_HOST",
+    "DEFAULT_PORT",
+    "EditorServer",
+    "create_app",
+    "error_body",
+    "make_server",
+    "serving",
+    "walk_spec",
+]

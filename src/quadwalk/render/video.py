@@ -17,7 +17,7 @@ from __future__ import annotations
 import contextlib
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path as FilePath
 from typing import IO, Any
@@ -188,8 +188,12 @@ def render_videos(
     camera: str = "follow",
     progress: bool = True,
     crf: int = 21,
+    on_frame: Callable[[int, int], None] | None = None,
 ) -> list[RenderResult]:
     """Render several videos of ``anim`` in one pass over the frames.
+
+    ``on_frame(done, total)`` is called after each rendered frame (for a
+    progress display elsewhere than a terminal, such as the editor's).
 
     Frames are rendered once, at the first spec's size and the highest frame
     rate asked for; the other outputs get them downscaled (box filter, which
@@ -247,6 +251,8 @@ def render_videos(
                         wr.send(small)
             if bar is not None:
                 bar.update(done)
+            if on_frame is not None:
+                on_frame(done, len(order))
         for wr in writers:
             if isinstance(wr, _GifWriter):
                 wr.finish()
@@ -268,6 +274,7 @@ def render_video(
     fps: float | None = None,
     progress: bool = True,
     crf: int = 21,
+    on_frame: Callable[[int, int], None] | None = None,
 ) -> RenderResult:
     """Render ``anim`` to an MP4 or GIF file (chosen by the extension of ``out``).
 
@@ -279,6 +286,7 @@ def render_video(
         animation's own.
     progress : show a progress bar when stderr is a terminal.
     crf : x264 constant rate factor (lower is better quality, bigger file).
+    on_frame : called as ``on_frame(done, total)`` after each frame.
     """
     out = FilePath(out)
     ext = output_format(out)
@@ -287,7 +295,9 @@ def render_video(
     if fps is None:
         fps = min(DEFAULT_FPS[ext], anim.fps)
     spec = VideoSpec(out, size, float(fps))
-    return render_videos(anim, [spec], camera=camera, progress=progress, crf=crf)[0]
+    return render_videos(
+        anim, [spec], camera=camera, progress=progress, crf=crf, on_frame=on_frame
+    )[0]
 
 
 def render_still(
