@@ -503,7 +503,12 @@ def test_openapi_documents_every_endpoint_and_its_body(client: TestClient) -> No
         node = spec
         for part in ref[2:].split("/"):
             node = node[part]
-    assert client.get("/docs").status_code == 200
+    docs = client.get("/docs")
+    assert docs.status_code == 200 and "/openapi.json" in docs.text
+    # Swagger UI is served from the package, not a CDN: the docs work offline.
+    assert "http" not in docs.text.replace("http-equiv", "")
+    for name in ("swagger-ui-bundle.js", "swagger-ui.css"):
+        assert client.get(f"/static/swagger/{name}").status_code == 200
 
 
 def _values(node):

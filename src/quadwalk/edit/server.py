@@ -1,7 +1,7 @@
 """The editor's HTTP API (FastAPI, served by uvicorn) and its static page.
 
-Endpoints (JSON in and out unless stated; OpenAPI at ``/openapi.json``, docs
-at ``/docs``):
+Endpoints (JSON in and out unless stated; OpenAPI at ``/openapi.json``, its
+docs at ``/docs`` with Swagger UI vendored in ``static/swagger``):
 
 ``GET  /``                      the editor page (``static/index.html``)
 ``GET  /static/...``            the page's files (nothing outside ``static/``)
@@ -50,8 +50,9 @@ from typing import Any, Literal
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
+from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.openapi.utils import get_openapi
-from fastapi.responses import FileResponse, JSONResponse, Response
+from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, ConfigDict, Field
 from starlette.concurrency import run_in_threadpool
@@ -506,6 +507,9 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     400: {"model": ApiError, "description": "invalid body: the message names the field"},
     413: {"model": ApiError, "description": "body over the size limit"},
 }
+NOT_FOUND: dict[int | str, dict[str, Any]] = {
+    404: {"model": ApiError, "description": "no such example or render job"}
+}
 
 
 def _body_doc(model: type[BaseModel]) -> dict[str, Any]:
@@ -532,6 +536,8 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
         version="1",
         summary="Validate path graphs, walk the dog along them, export and render the walk.",
         lifespan=lifespan,
+        docs_url=None,  # served below from the vendored Swagger UI: the docs work offline
+        redoc_url=None,
     )
     app.state.folder = folder
     app.state.jobs = jobs
@@ -588,6 +594,17 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
+    @app.get("/docs", include_in_schema=False)
+    async def docs() -> HTMLResponse:
+        return get_swagger_ui_html(
+            openapi_url="/openapi.json",
+            title=f"{app.title} — docs",
+            swagger_js_url="/static/swagger/swagger-ui-bundle.js",
+            swagger_css_url="/static/swagger/swagger-ui.css",
+            swagger_favicon_url="data:,",
+            swagger_ui_parameters={"validatorUrl": None},
+        )
+
     @app.get("/", include_in_schema=False)
     async def index() -> FileResponse:
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-cache"})
@@ -601,7 +618,7 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
     async def initial_doc() -> dict[str, Any]:
         return start
 
-    @app.get("/api/example/{name}", summary="A bundled example graph", responses={404: ERRORS[400]})
+    @app.get("/api/example/{name}", summary="A bundled example graph", responses=NOT_FOUND)
     async def example(name: str) -> dict[str, Any]:
         return _example_doc(name)
 
@@ -729,7 +746,7 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
         "/api/render/{job_id}",
         summary="A render job's state and progress",
         response_model=RenderJobInfo,
-        responses={404: ERRORS[400]},
+        responses=NOT_FOUND,
     )
     async def render_status(job_id: str) -> Any:
         return jobs.get(job_id).info()
@@ -738,7 +755,11 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
         "/api/render/{job_id}/video",
         summary="The rendered MP4",
         response_class=FileResponse,
-        responses={200: {"content": {"video/mp4": {}}}, 404: ERRORS[400], 409: ERRORS[400]},
+        responses={
+            200: {"content": {"video/mp4": {}}},
+            409: {"model": ApiError, "description": "the render is not done (or failed)"},
+            **NOT_FOUND,
+        },
     )
     async def render_video_file(job_id: str) -> Response:
         job = jobs.get(job_id)
