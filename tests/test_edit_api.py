@@ -611,3 +611,19 @@ def test_no_500_from_any_walk_body(client: TestClient, body) -> None:
         error_of(r)
     else:
         assert r.json()["report"]["ok"] in (True, False)
+
+
+def test_vendored_three_is_npm_three_unchanged() -> None:
+    """static/three holds npm's three.js files byte for byte (tests/js installs the package)."""
+    npm = FilePath(__file__).parent / "js" / "node_modules" / "three"
+    assert npm.is_dir(), "run `npm ci` in tests/js (tests/system-deps.sh does)"
+    version = json.loads((npm / "package.json").read_text())["version"]
+    readme = (STATIC / "three" / "README").read_text()
+    assert f'"three" {version}' in readme, (version, readme.splitlines()[0])
+    pairs = {"three.module.js": "build/three.module.js", "three.core.js": "build/three.core.js"}
+    for js in (STATIC / "three" / "addons").rglob("*.js"):
+        rel = js.relative_to(STATIC / "three" / "addons")
+        pairs[f"addons/{rel}"] = f"examples/jsm/{rel}"
+    assert len(pairs) == 6
+    for ours, theirs in pairs.items():
+        assert (STATIC / "three" / ours).read_bytes() == (npm / theirs).read_bytes(), ours
