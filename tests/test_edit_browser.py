@@ -1,4 +1,4 @@
-"""The editor page in headless Chromium against a real server: draw, edit, walk.
+"""The editor page in headless Chromium against a real server: draw, edit, walk, download.
 
 Needs /usr/bin/chromium (Debian ``chromium``; .ci/run installs it) and the
 Python ``playwright`` package; fails, never skips, without them.
@@ -6,10 +6,11 @@ Python ``playwright`` package; fails, never skips, without them.
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import shutil
 import tempfile
-import threading
 from collections.abc import Iterator
 from pathlib import Path as FilePath
 from typing import Any
@@ -19,25 +20,22 @@ import pytest
 from matplotlib.image import imread
 
 from browser_tools import CHROMIUM, CHROMIUM_ARGS
-from quadwalk.edit.server import make_server, server_url
+from quadwalk.edit.server import make_server
+from quadwalk.path import build_path, load_path_graph, path_graph_from_dict
 
 SIZE = (1400, 820)
 #: The screenshot is kept here for a human to look at.
 SHOT = FilePath(
     os.environ.get("QUADWALK_EDITOR_SHOT", FilePath(tempfile.gettempdir()) / "quadwalk-editor.png")
 )
+#: ... and the page showing an impossible layout in red.
+ERROR_SHOT = SHOT.with_name(SHOT.stem + "-error.png")
 
 
 @pytest.fixture(scope="module")
 def server() -> Iterator[str]:
-    srv = make_server(port=0)
-    t = threading.Thread(target=srv.serve_forever, daemon=True)
-    t.start()
-    try:
-        yield server_url(srv)
-    finally:
-        srv.shutdown()
-        srv.server_close()
+    with make_server(port=0) as srv:
+        yield srv.url
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +57,10 @@ def page(server: str) -> Iterator[Any]:
                 "window.quadwalkEditor && window.quadwalkEditor.ready", timeout=120_000
             )
             settle(pg)
+            # The tests drive a paused editor: a playing one draws the 3D view every frame,
+            # which in software WebGL keeps the main thread busy and every Playwright action
+            # waiting for it. The tests that need the dog walking press Play themselves.
+            set_playing(pg, False)
             yield pg
         finally:
             browser.close()
@@ -74,10 +76,45 @@ def editor(pg: Any, expr: str) -> Any:
     return pg.evaluate(f"(() => {{ const e = window.quadwalkEditor; return {expr}; }})()")
 
 
+def set_playing(pg: Any, on: bool) -> None:
+    """Play or pause the walk with the page's button."""
+    button = pg.locator("#play")
+    if (button.text_content() == "Pause") != on:
+        button.click()
+    assert button.text_content() == ("Pause" if on else "Play")
+    assert editor(pg, "e.playing()") == on
+
+
 def click_world(pg: Any, x: float, y: float) -> None:
     box = pg.locator("#editor").bounding_box()
     sx, sy = editor(pg, f"e.toScreen({x}, {y})")
     pg.mouse.click(box["x"] + sx, box["y"] + sy)
+
+
+def drag_world(pg: Any, a: list[float], b: list[float], steps: int = 6) -> None:
+    """Drag with the mouse from world point ``a`` to ``b`` in the top view."""
+    box = pg.locator("#editor").bounding_box()
+    (ax, ay), (bx, by) = editor(pg, f"[e.toScreen({a[0]}, {a[1]}), e.toScreen({b[0]}, {b[1]})]")
+    pg.mouse.move(box["x"] + ax, box["y"] + ay)
+    pg.mouse.down()
+    for k in range(1, steps + 1):
+        f = k / steps
+        pg.mouse.move(box["x"] + ax + f * (bx - ax), box["y"] + ay + f * (by - ay))
+    pg.mouse.up()
+
+
+def download(pg: Any, button: str, timeout: float = 30_000) -> tuple[str, bytes]:
+    """Click ``button``; the suggested name and the bytes of the download it starts."""
+    with pg.expect_download(timeout=timeout) as dl:
+        pg.locator(button).click()
+    return dl.value.suggested_filename, FilePath(dl.value.path()).read_bytes()
+
+
+def bad_circles(pg: Any) -> list[int]:
+    """Indices (0-based) of the circles drawn red in the top view."""
+    return pg.eval_on_selector_all(
+        "#editor circle.circle.bad", "els => els.map(e => +e.dataset.circle)"
+    )
 
 
 def test_page_loads_without_errors_and_draws_the_example(page: Any) -> None:
@@ -98,9 +135,18 @@ def test_the_3d_view_has_loaded_the_dog(page: Any) -> None:
     assert scene["tracks"] == 32 and scene["triangles"] > 10_000
     check = editor(page, "e.check")
     assert check["report"]["ok"] and check["duration"] == pytest.approx(scene["duration"], 0.01)
-    page.wait_for_timeout(500)
-    dog = editor(page, "e.dog")  # the dog walks: it is on the path, near its start
+    dog = editor(page, "e.dog")  # paused just after it loaded: on the path, near its start
     assert dog is not None and np.hypot(dog[0] + 10.0, dog[1] - 5.2) < 3.0
+    # paused, the 3D view draws nothing; playing, the dog walks on
+    renders, t0 = editor(page, "e.renders"), editor(page, "e.time()")
+    page.wait_for_timeout(500)
+    assert editor(page, "e.renders") == renders and editor(page, "e.time()") == t0
+    set_playing(page, True)
+    page.wait_for_function(f"window.quadwalkEditor.time() > {t0 + 0.5}")
+    set_playing(page, False)
+    assert editor(page, "e.renders") > renders
+    walked = np.subtract(editor(page, "e.dog"), dog)
+    assert 0.2 < np.hypot(*walked) < 3.0
 
 
 def test_toggling_one_tangent_of_a_closed_graph_shows_the_error(page: Any) -> None:
@@ -110,7 +156,11 @@ def test_toggling_one_tangent_of_a_closed_graph_shows_the_error(page: Any) -> No
     assert editor(page, "e.state.doc.tangents[0]") == "external"
     msg = page.locator("#status-msg")
     assert "odd number" in msg.text_content() and "error" in msg.get_attribute("class")
-    # the last valid path stays drawn (greyed), the dog keeps walking it
+    # the circle the server's answer names (C1, which could not be re-entered) is red
+    named = editor(page, "e.pathProblem.circles")
+    assert named == [1] and bad_circles(page) == [0]
+    assert page.locator("#editor text.errmsg").text_content() == msg.text_content()
+    # the last valid path stays drawn (greyed), and the dog of it stays in the 3D view
     assert page.locator("#editor polyline.path.stale").count() == 16
     assert editor(page, "e.path.length") == before
     # a second toggle makes the number of internal tangents even again: a new path
@@ -120,6 +170,7 @@ def test_toggling_one_tangent_of_a_closed_graph_shows_the_error(page: Any) -> No
     assert editor(page, "e.pathError") is None
     assert editor(page, "e.path.length") != pytest.approx(before)
     assert "ok" in msg.get_attribute("class")
+    assert bad_circles(page) == [] and page.locator("#editor .errmsg").count() == 0
     reqs = editor(page, "e.requests.filter(r => r.url === '/api/path').map(r => r.status)")
     assert reqs[-2:] == [400, 200]
 
@@ -181,7 +232,207 @@ def test_deleting_a_circle_keeps_the_others_senses(page: Any, i: int) -> None:
     assert page.locator("#editor text.cnum").count() == n - 1
 
 
+def test_laps_change_the_clip_duration(page: Any) -> None:
+    one = editor(page, "e.scene.duration")
+    assert editor(page, "e.state.doc.closed") and not page.locator("#laps").is_disabled()
+    page.locator("#laps").fill("2")
+    settle(page)
+    assert editor(page, "e.check.laps") == 2
+    assert editor(page, "e.scene.duration") == pytest.approx(2 * one, rel=0.02)
+    assert "2 laps" in page.locator("#status-info").text_content()
+    page.locator("#laps").fill("1")
+    settle(page)
+    assert editor(page, "e.scene.duration") == pytest.approx(one, rel=0.01)
+
+
+def test_the_scrubber_shows_the_time_and_seeks(page: Any) -> None:
+    duration = editor(page, "e.scene.duration")
+    scrub = page.locator("#scrub")
+    assert float(scrub.get_attribute("max")) == pytest.approx(duration, abs=0.01)
+    set_playing(page, True)
+    t0 = editor(page, "e.time()")
+    page.wait_for_function(f"window.quadwalkEditor.time() > {t0 + 0.3}")  # the scrubber follows
+    value, t = editor(page, "[+document.getElementById('scrub').value, e.time()]")
+    assert value == pytest.approx(t, abs=1e-3)
+    box = scrub.bounding_box()
+    at = lambda f: (box["x"] + 8 + f * (box["width"] - 16), box["y"] + box["height"] / 2)  # noqa: E731
+    # hold the thumb: the clip pauses where the pointer is, the dog moves with it
+    page.mouse.move(*at(float(scrub.input_value()) / duration))
+    page.mouse.down()
+    page.mouse.move(*at(0.25), steps=4)
+    t1, dog1 = editor(page, "e.time()"), editor(page, "e.dog")
+    page.mouse.move(*at(0.75), steps=4)
+    page.wait_for_timeout(300)
+    t2, dog2 = editor(page, "e.time()"), editor(page, "e.dog")
+    assert not editor(page, "e.playing()")
+    assert t1 == pytest.approx(0.25 * duration, abs=0.03 * duration)
+    assert t2 == pytest.approx(0.75 * duration, abs=0.03 * duration)
+    assert np.hypot(dog2[0] - dog1[0], dog2[1] - dog1[1]) > 3.0
+    page.wait_for_timeout(300)
+    assert editor(page, "e.time()") == t2  # held still
+    assert page.locator("#time-out").text_content() == f"{t2:.1f} / {duration:.1f} s"
+    page.mouse.up()
+    assert editor(page, "e.playing()")  # plays on
+    page.wait_for_function(f"window.quadwalkEditor.time() > {t2}")
+    # paused with the button, seek() still moves the dog, and the scrubber with it
+    set_playing(page, False)
+    renders = editor(page, "e.renders")
+    editor(page, "e.seek(1.0)")
+    page.wait_for_function(f"window.quadwalkEditor.renders > {renders}")  # drawn once more
+    assert editor(page, "e.time()") == pytest.approx(1.0) and float(scrub.input_value()) == 1.0
+    assert np.hypot(*(np.subtract(editor(page, "e.dog"), dog2))) > 3.0
+
+
+def closed_tangents(senses: list[str]) -> list[str]:
+    """The tangent kinds of a closed graph whose circles turn ``senses``."""
+    n = len(senses)
+    return ["external" if senses[k] == senses[(k + 1) % n] else "internal" for k in range(n)]
+
+
+def test_renumbering_swaps_a_circle_with_its_neighbour(page: Any) -> None:
+    page.locator("#example").select_option("fig2")
+    settle(page)
+    doc = editor(page, "e.state.doc")
+    senses = editor(page, "e.path.senses")
+    n = len(doc["circles"])
+    assert senses[1] != senses[2]  # C2 turns the other way from C3 (internal tangent)
+    editor(page, "e.select(1)")
+    assert page.locator("#sel-name").text_content().startswith("C2 ")
+    page.locator("#move-later").click()
+    settle(page)
+    new = editor(page, "e.state.doc")
+    order = [0, 2, 1, *range(3, n)]
+    assert new["circles"] == [doc["circles"][i] for i in order]
+    assert editor(page, "e.state.selected") == 2
+    assert page.locator("#sel-name").text_content().startswith("C3 ")
+    # every circle keeps its sense and the tangent kinds follow: an even number internal
+    assert editor(page, "e.pathError") is None
+    assert editor(page, "e.path.senses") == [senses[i] for i in order]
+    assert new["tangents"] == closed_tangents([senses[i] for i in order]) != doc["tangents"]
+    assert new["tangents"].count("internal") % 2 == 0
+    page.locator("#move-earlier").click()
+    settle(page)
+    assert editor(page, "e.state.doc") == doc
+    # round a closed graph C1 moves earlier to the end: it becomes Cn
+    editor(page, "e.select(0)")
+    page.locator("#editor").focus()
+    page.keyboard.press("[")
+    settle(page)
+    new = editor(page, "e.state.doc")
+    order = [n - 1, *range(1, n - 1), 0]
+    assert new["circles"] == [doc["circles"][i] for i in order]
+    assert editor(page, "e.path.senses") == [senses[i] for i in order]
+    assert editor(page, "e.pathError") is None and editor(page, "e.state.selected") == n - 1
+    page.keyboard.press("]")
+    settle(page)
+    assert editor(page, "e.state.doc") == doc and editor(page, "e.pathError") is None
+
+
+def test_an_impossible_layout_turns_its_circles_red(page: Any) -> None:
+    page.locator("#example").select_option("fig2")
+    settle(page)
+    doc = editor(page, "e.state.doc")
+    k = doc["tangents"].index("internal")  # C(k+1) -> C(k+2): no internal tangent if they overlap
+    a, b = doc["circles"][k]["center"], doc["circles"][k + 1]["center"]
+    drag_world(page, a, [b[0] + 0.3, b[1]])
+    settle(page)
+    msg = page.locator("#status-msg").text_content()
+    assert f"C{k + 1} and C{k + 2} overlap: no internal tangent" in msg
+    assert "error" in page.locator("#status-msg").get_attribute("class")
+    assert editor(page, "e.pathProblem.circles") == [k + 1, k + 2]
+    assert bad_circles(page) == [k, k + 1]
+    numbers = page.locator("#editor text.cnum.bad").all_text_contents()
+    assert numbers == [f"C{k + 1}", f"C{k + 2}"]
+    # the reason is written beside them, on the tangent and its chip as well
+    assert page.locator("#editor text.errmsg").text_content() == msg
+    assert page.locator(f'#editor line.bad-tangent[data-tangent="{k}"]').count() == 1
+    assert "bad" in page.locator(f'#tangents button[data-tangent="{k}"]').get_attribute("class")
+    assert msg in page.locator(f'#editor circle.circle[data-circle="{k}"] title').text_content()
+    page.screenshot(path=str(ERROR_SHOT))
+    # back where it was: valid again, nothing red
+    page.locator("#sel-x").fill(str(a[0]))
+    page.locator("#sel-y").fill(str(a[1]))
+    settle(page)
+    assert editor(page, "e.state.doc") == doc
+    assert editor(page, "e.pathError") is None and editor(page, "e.walkError") is None
+    assert bad_circles(page) == []
+    assert page.locator("#editor .errmsg, #editor .bad-tangent").count() == 0
+    assert page.locator("#tangents .bad").count() == 0
+    assert "ok" in page.locator("#status-msg").get_attribute("class")
+
+
+def test_glb_and_bvh_downloads(page: Any) -> None:
+    name, glb = download(page, "#dl-glb")
+    assert name == "walk.glb" and glb[:4] == b"glTF" and len(glb) == editor(page, "e.scene.bytes")
+    name, bvh = download(page, "#dl-bvh")
+    assert name.endswith(".bvh")
+    text = bvh.decode()
+    assert text.startswith("HIERARCHY") and "\nMOTION\n" in text
+    frames = int(re.search(r"^Frames:\s*(\d+)", text, re.M)[1])
+    assert frames == editor(page, "e.check.frames")
+    assert "downloaded walk.bvh" in page.locator("#status-job").text_content()
+
+
+def test_the_saved_json_is_what_the_cli_reads(page: Any, tmp_path: FilePath) -> None:
+    name, data = download(page, "#download")
+    assert name == "path-graph.json"
+    saved = tmp_path / name
+    saved.write_bytes(data)
+    graph = load_path_graph(saved)
+    assert graph == path_graph_from_dict(editor(page, "e.state.doc"))
+    assert build_path(graph).total_length == pytest.approx(editor(page, "e.path.length"))
+    assert [c["sense"] for c in json.loads(data)["circles"]] == editor(page, "e.path.senses")
+
+
+#: An open path of two circles 3 m apart: a few seconds of walk, quick to render.
+SHORT_OPEN = {
+    "name": "short open path",
+    "circles": [{"center": [0.0, 0.0], "radius": 1.0}, {"center": [3.0, 0.0], "radius": 1.0}],
+    "tangents": ["external"],
+    "closed": False,
+    "first_sense": "cw",
+}
+
+
+def test_mp4_download_of_a_short_open_path(page: Any, tmp_path: FilePath) -> None:
+    file = tmp_path / "short.json"
+    file.write_text(json.dumps(SHORT_OPEN))
+    page.locator("#file-input").set_input_files(str(file))
+    settle(page)
+    assert editor(page, "e.state.doc.circles.length") == 2 and editor(page, "e.pathError") is None
+    assert page.locator("#laps").is_disabled()  # an open path is walked once
+    assert editor(page, "e.scene.duration") < 10
+    frames = editor(page, "e.check.frames")
+    with page.expect_download(timeout=90_000) as dl:
+        page.locator("#dl-mp4").click()
+        page.wait_for_function(
+            "/^rendering MP4 \\d+ %$/.test(document.getElementById('status-job').textContent)"
+        )
+        # one render at a time: the button is off until this one is done
+        assert page.locator("#dl-mp4").is_disabled()
+        page.eval_on_selector("#dl-mp4", "b => b.click()")
+    mp4 = FilePath(dl.value.path()).read_bytes()
+    assert mp4[4:8] == b"ftyp" and len(mp4) > 10_000
+    renders = editor(page, "e.requests.filter(r => r.url === '/api/render')")
+    assert [r["status"] for r in renders] == [202]
+    job = editor(page, "e.job")
+    assert job["state"] == "done" and job["done"] == job["total"] == frames
+    page.wait_for_function("!document.getElementById('dl-mp4').disabled")
+    assert page.locator("#status-job").text_content() == "downloaded walk.mp4"
+
+
 def test_screenshot(page: Any, tmp_path: FilePath) -> None:
+    # the picture of the README: Fig. 2 from the examples menu, C4 selected, the dog paused
+    page.locator("#example").select_option("fig2")
+    settle(page)
+    assert editor(page, "e.state.doc.circles.length") == 8 and editor(page, "e.pathError") is None
+    editor(page, "e.select(3)")
+    set_playing(page, False)
+    editor(page, "e.seek(24.5)")
+    editor(page, "e.placeCamera()")
+    page.mouse.move(SIZE[0] / 2, 10)  # off the top view: no circle hovered
+    page.wait_for_timeout(500)
+    assert page.locator("#editor circle.hover").count() == 0
     png = tmp_path / "editor.png"
     page.screenshot(path=str(png))
     img = imread(png)
@@ -192,6 +443,7 @@ def test_screenshot(page: Any, tmp_path: FilePath) -> None:
     right = rgb[100:700, SIZE[0] // 2 + 50 :]
     assert right.std() > 0.03
     # the only console errors: Chromium logging the 400 answers of the invalid edits above
-    other = [e for e in page.console_errors if "status of 400 (BAD REQUEST)" not in e]
-    assert other == [] and len(page.console_errors) == 3
+    other = [e for e in page.console_errors if "status of 400" not in e]
+    failed = editor(page, "e.requests.filter(r => r.status >= 400).length")
+    assert other == [] and len(page.console_errors) == failed > 0
     shutil.copy(png, SHOT)

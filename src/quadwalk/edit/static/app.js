@@ -1,7 +1,11 @@
 // quadwalk editor: a 2D top view of the path graph (SVG) and a three.js view of
 // the dog walking it. All geometry and motion come from the API:
-//   POST /api/path -> segments, candidate tangents, senses
-//   POST /api/walk -> GLB of one lap (+ metrics in the X-Quadwalk-Check header)
+//   POST /api/path   -> segments, candidate tangents, senses
+//   POST /api/walk   -> GLB of the walk (+ metrics in the X-Quadwalk-Check header)
+//   POST /api/bvh    -> the same walk as BVH text
+//   POST /api/render -> a render job to poll, then its MP4
+// Every error answer is {"error", "field", "circles", "tangents", "segments"}: the
+// circles (1-based) and tangents (0-based) it names are drawn in red.
 // window.quadwalkEditor exposes the state for tests and the curious.
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
@@ -9,7 +13,12 @@ import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 
 const $ = (id) => document.getElementById(id);
 const SVGNS = "http://www.w3.org/2000/svg";
-const WALK_DEBOUNCE_MS = 350;
+// The server walks the Fig. 2 loop in < 100 ms: a short pause after the last edit is
+// enough to avoid a walk per pointer move, and the preview still follows a drag closely.
+const WALK_DEBOUNCE_MS = 200;
+const LAPS_RANGE = [0.25, 10];
+const VIDEO_SIZE = { width: 640, height: 360 };
+const POLL_MS = 400;
 
 // ---------------------------------------------------------------- state
 const state = {
@@ -18,13 +27,17 @@ const state = {
   speed: 1.0,
   gait: "walk",
   size: 1.0,
+  laps: 1.0,
 };
 const editor = (window.quadwalkEditor = {
   ready: false, // true once the first dog has loaded in the 3D view
   state,
   path: null, // the last valid /api/path response
   pathError: null, // the error of the current graph, if any (the last valid path stays drawn)
+  pathProblem: null, // what that error names: {field, circles (1-based), tangents, segments}
   walkError: null,
+  walkProblem: null,
+  job: null, // the MP4 render in progress or last finished: the server's status object
   check: null, // summary + metrics of the dog on screen
   requests: [], // {method, url, status, ms} of every API call
   scene: { loads: 0 },
@@ -40,19 +53,42 @@ async function api(url, body, { binary = false, signal } = {}) {
   };
   const rec = { method: opts.method || "GET", url, status: 0, ms: 0 };
   editor.requests.push(rec);
-  if (editor.requests.length > 200) editor.requests.shift();
+  if (editor.requests.length > 1000) editor.requests.shift(); // bounded: a long session polls renders
   const res = await fetch(url, opts);
   rec.status = res.status;
   rec.ms = Math.round(performance.now() - t0);
-  if (!res.ok) {
-    let msg = `HTTP ${res.status}`;
-    try { msg = (await res.json()).error || msg; } catch { /* not JSON */ }
-    const err = new Error(msg);
-    err.api = true;
-    throw err;
-  }
+  if (!res.ok) throw await apiError(res);
   if (binary) return { data: await res.arrayBuffer(), headers: res.headers };
   return res.json();
+}
+
+async function apiError(res) {
+  // The server's JSON error, tolerating any body (a proxy's HTML page, an older server
+  // without the circle lists): the page must keep working whatever comes back.
+  let body = null;
+  try { body = await res.json(); } catch { /* not JSON */ }
+  const err = new Error((body && typeof body.error === "string" && body.error) || `HTTP ${res.status}`);
+  const list = (v) => (Array.isArray(v) ? v : []);
+  err.api = true;
+  err.status = res.status;
+  err.problem = {
+    field: body && typeof body.field === "string" ? body.field : null,
+    circles: list(body && body.circles).filter(Number.isInteger),
+    tangents: list(body && body.tangents).filter(Number.isInteger),
+    segments: list(body && body.segments).filter((x) => typeof x === "string"),
+  };
+  return err;
+}
+
+function saveBlob(blob, name) {
+  const url = URL.createObjectURL(blob);
+  saveUrl(url, name);
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+function saveUrl(url, name) {
+  const a = Object.assign(document.createElement("a"), { href: url, download: name });
+  document.body.appendChild(a); a.click(); a.remove();
 }
 
 // ---------------------------------------------------------------- the document
@@ -81,6 +117,7 @@ function setDoc(doc, { fit = true } = {}) {
   state.doc = normalise(doc);
   state.selected = null;
   editor.path = null;
+  renderPanel(); // first: its height (the tangent chips) decides the top view's
   if (fit) fitView();
   changed({ immediate: true });
 }
@@ -93,6 +130,39 @@ function senseOf(i) {
   let s = state.doc.first_sense;
   for (let k = 0; k < i; k++) if (state.doc.tangents[k] === "internal") s = s === "cw" ? "ccw" : "cw";
   return s;
+}
+
+function allSenses() {
+  return state.doc.circles.map((_, i) => senseOf(i));
+}
+
+function setSenses(senses) {
+  // first_sense + tangents from the travel sense of every circle: internal where they differ
+  const d = state.doc, n = senses.length, m = d.closed ? n : n - 1;
+  d.first_sense = senses[0];
+  d.tangents = Array.from({ length: m }, (_, k) => (senses[k] === senses[(k + 1) % n] ? "external" : "internal"));
+}
+
+function moveCircle(i, step) {
+  // Renumber by swapping C(i+1) with its neighbour. Each circle keeps its own sense of
+  // travel (a circle the path bends round the other way stays so) and the tangent kinds
+  // follow from the senses. Round a closed graph the senses change an even number of
+  // times in any order, so its number of internal tangents stays even.
+  const d = state.doc, n = d.circles.length;
+  let j = i + step;
+  if (d.closed) j = (j + n) % n;
+  else if (j < 0 || j >= n) return status(`C${i + 1} is already the ${step < 0 ? "first" : "last"} circle of the open path`, "error");
+  const s = allSenses();
+  [d.circles[i], d.circles[j]] = [d.circles[j], d.circles[i]];
+  [s[i], s[j]] = [s[j], s[i]];
+  setSenses(s);
+  if (!d.closed) {
+    // start/end angles are points on the first/last circle: a new circle there drops them
+    if (i === 0 || j === 0) delete d.start_angle;
+    if (i === n - 1 || j === n - 1) delete d.end_angle;
+  }
+  state.selected = j;
+  changed();
 }
 
 function addCircle(x, y) {
@@ -173,7 +243,8 @@ function setClosed(closed) {
 
 // ---------------------------------------------------------------- requests
 let pathSeq = 0, pathBusy = false, pathAgain = false;
-let walkSeq = 0, walkTimer = null, walkAbort = null;
+let walkSeq = 0, walkTimer = null, walkAbort = null, walkPromise = Promise.resolve();
+let glb = null; // {data: ArrayBuffer, key: JSON of the walk request it answers}
 
 function changed({ immediate = false } = {}) {
   editor.edits++;
@@ -190,34 +261,53 @@ async function requestPath() {
   const seq = ++pathSeq;
   try {
     const res = await api("/api/path", state.doc);
-    if (seq === pathSeq) { editor.path = res; editor.pathError = null; }
+    if (seq === pathSeq) { editor.path = res; editor.pathError = null; editor.pathProblem = null; }
   } catch (e) {
-    if (seq === pathSeq) editor.pathError = e.message;
+    if (seq === pathSeq) { editor.pathError = e.message; editor.pathProblem = e.problem || null; }
   } finally {
     pathBusy = false;
-    if (pathAgain) { pathAgain = false; requestPath(); } else { render(); renderStatus(); }
+    if (pathAgain) { pathAgain = false; requestPath(); } else { render(); renderPanel(); renderStatus(); }
   }
 }
 
-async function requestWalk() {
+function walkRequest() {
+  // the body of /api/walk, /api/bvh and /api/render
+  return { graph: state.doc, speed: state.speed, gait: state.gait, size: state.size, laps: state.laps };
+}
+
+function requestWalk() {
+  walkPromise = doWalk();
+  return walkPromise;
+}
+
+async function doWalk() {
   const seq = ++walkSeq;
   if (walkAbort) walkAbort.abort();
   walkAbort = new AbortController();
-  const body = { graph: state.doc, speed: state.speed, gait: state.gait, size: state.size };
+  const body = walkRequest(), key = JSON.stringify(body);
   $("loading").hidden = false;
   renderStatus();
   try {
     const res = await api("/api/walk", body, { binary: true, signal: walkAbort.signal });
     if (seq !== walkSeq) return;
-    editor.walkError = null;
+    editor.walkError = null; editor.walkProblem = null;
     const check = JSON.parse(res.headers.get("X-Quadwalk-Check") || "null");
     await showDog(res.data, check);
+    glb = { data: res.data, key };
+    $("dl-glb").disabled = false;
   } catch (e) {
     if (e.name === "AbortError" || seq !== walkSeq) return;
-    editor.walkError = e.message;
+    editor.walkError = e.message; editor.walkProblem = e.problem || null;
   } finally {
-    if (seq === walkSeq) { $("loading").hidden = true; renderStatus(); }
+    if (seq === walkSeq) { $("loading").hidden = true; render(); renderPanel(); renderStatus(); }
   }
+}
+
+async function walkUpToDate() {
+  // the walk of the document as it is now: start a pending (debounced) one at once and wait
+  if (walkTimer !== null) { clearTimeout(walkTimer); walkTimer = null; requestWalk(); }
+  let p;
+  do { p = walkPromise; await p; } while (p !== walkPromise); // a newer walk may have started meanwhile
 }
 
 // ---------------------------------------------------------------- status line
@@ -237,8 +327,40 @@ function renderStatus() {
   const p = editor.path, c = editor.check;
   const bits = [`${d.circles.length} circles`, d.closed ? "closed" : "open"];
   if (p) bits.push(`${p.length.toFixed(2)} m`);
-  if (c) bits.push(`${c.gait} ${c.speed.toFixed(2)} m/s`, `lap ${c.duration.toFixed(1)} s`, `${c.frames} frames`);
+  if (c) {
+    const laps = c.laps ?? state.laps, walked = d.closed ? `${laps} lap${laps === 1 ? "" : "s"} ` : "";
+    bits.push(`${c.gait} ${c.speed.toFixed(2)} m/s`, `${walked}${c.duration.toFixed(1)} s`, `${c.frames} frames`);
+  }
   $("status-info").textContent = bits.join(" · ");
+}
+
+function problem() {
+  // What the current error names, as 0-based sets, or null when the graph and walk are fine.
+  // A path error wins: the walk of an invalid graph fails for the same reason.
+  const msg = editor.pathError || editor.walkError;
+  if (!msg) return null;
+  const p = (editor.pathError ? editor.pathProblem : editor.walkProblem) || {};
+  const n = state.doc.circles.length, m = state.doc.tangents.length;
+  return {
+    msg,
+    field: p.field || null,
+    circles: new Set((p.circles || []).map((c) => c - 1).filter((i) => i >= 0 && i < n)),
+    tangents: new Set((p.tangents || []).filter((k) => k >= 0 && k < m)),
+    segments: new Set(p.segments || []),
+  };
+}
+
+function wrapText(msg, width = 46) {
+  // lines of at most ~width characters, breaking after "reason:" first (SVG text does not wrap)
+  const lines = [];
+  for (const part of msg.split(/(?<=:) /)) {
+    let line = "";
+    for (const word of part.split(" ")) {
+      if (line && line.length + 1 + word.length > width) { lines.push(line); line = word; } else line = line ? `${line} ${word}` : word;
+    }
+    if (line) lines.push(line);
+  }
+  return lines;
 }
 
 // ---------------------------------------------------------------- 2D view
@@ -250,6 +372,9 @@ const toWorld = (sx, sy) => [(sx - view.ox) / view.scale, (view.oy - sy) / view.
 function fitView() {
   const d = state.doc;
   if (!d || !d.circles.length) return;
+  // the size now, not the last one the ResizeObserver reported (the panel may just have grown)
+  const b = svg.getBoundingClientRect();
+  if (b.width && b.height) { view.w = b.width; view.h = b.height; }
   let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
   for (const c of d.circles) {
     x0 = Math.min(x0, c.center[0] - c.radius); x1 = Math.max(x1, c.center[0] + c.radius);
@@ -314,13 +439,15 @@ function render() {
       el("line", { x1: a, y1: b, x2: c, y2: e, class: "cand" }, gc);
     }
   }
-  // circles
+  // circles (red: named by the current error)
+  const prob = problem();
   const gcir = el("g", {}, svg);
   d.circles.forEach((c, i) => {
-    const [sx, sy] = toScreen(...c.center), sel = i === state.selected;
-    el("circle", { cx: sx, cy: sy, r: Math.max(1, c.radius * view.scale), class: "circle" + (sel ? " sel" : "") + (i === hoverCircle ? " hover" : ""), "data-circle": i }, gcir);
-    el("circle", { cx: sx, cy: sy, r: 2, class: "centre" }, gcir);
-    const t = el("text", { x: sx, y: sy - 11, class: "cnum" + (sel ? " sel" : "") }, gcir);
+    const [sx, sy] = toScreen(...c.center), sel = i === state.selected, bad = !!prob && prob.circles.has(i);
+    const ring = el("circle", { cx: sx, cy: sy, r: Math.max(1, c.radius * view.scale), class: "circle" + (sel ? " sel" : "") + (bad ? " bad" : "") + (i === hoverCircle ? " hover" : ""), "data-circle": i }, gcir);
+    if (bad) el("title", {}, ring).textContent = `C${i + 1}: ${prob.msg}`;
+    el("circle", { cx: sx, cy: sy, r: 2, class: "centre" + (bad ? " bad" : "") }, gcir);
+    const t = el("text", { x: sx, y: sy - 11, class: "cnum" + (sel ? " sel" : "") + (bad ? " bad" : ""), "data-circle": i }, gcir);
     t.textContent = `C${i + 1}`;
     if (sel) {
       const [hx, hy] = toScreen(c.center[0] + c.radius * Math.SQRT1_2, c.center[1] + c.radius * Math.SQRT1_2);
@@ -328,12 +455,16 @@ function render() {
     }
   });
   // the chosen path (the last valid one, grey and dashed while the graph is invalid)
+  let segAnchor = null; // where the first segment the error names is labelled
   if (p) {
     const gp = el("g", { class: stale ? "stale" : "" }, svg);
     const gl = el("g", {}, svg);
     for (const seg of p.segments) {
       const pts = seg.kind === "arc" ? arcPoints(seg) : [seg.start, seg.end];
-      el("polyline", { points: pointsAttr(pts), class: "path" + (stale ? " stale" : "") }, gp);
+      // on the path of this very graph (not a stale one) the named tangents are red lines too
+      const tangentOf = seg.kind === "line" ? parseInt(seg.label.slice(1), 10) / 2 - 1 : -1;
+      const badSeg = !!prob && (prob.segments.has(seg.label) || (!stale && prob.tangents.has(tangentOf)));
+      el("polyline", { points: pointsAttr(pts), class: "path" + (stale ? " stale" : "") + (badSeg ? " bad" : ""), "data-label": seg.label }, gp);
       const mid = pts[Math.floor(pts.length / 2)];
       let mx = mid[0], my = mid[1], heading = seg.start_heading;
       if (seg.kind === "line") { mx = (seg.start[0] + seg.end[0]) / 2; my = (seg.start[1] + seg.end[1]) / 2; }
@@ -347,7 +478,8 @@ function render() {
       } else {
         lx -= Math.sin(heading) * 13; ly -= Math.cos(heading) * 13; // left of travel
       }
-      const t = el("text", { x: lx.toFixed(1), y: ly.toFixed(1), class: "lab " + seg.kind }, gl);
+      if (badSeg && !segAnchor) segAnchor = { x: lx, y: ly, r: 8 };
+      const t = el("text", { x: lx.toFixed(1), y: ly.toFixed(1), class: "lab " + seg.kind + (badSeg ? " bad" : "") }, gl);
       t.textContent = seg.label;
       if (seg.kind === "line") {
         const k = parseInt(seg.label.slice(1), 10) / 2 - 1; // L(2i) leaves C_i: tangent i-1
@@ -364,6 +496,7 @@ function render() {
       el("rect", { x: bx - 4.5, y: by - 4.5, width: 9, height: 9, class: "endpoint" }, svg);
     }
   }
+  if (prob) renderProblem(prob, stale ? null : segAnchor);
   // the dog, where the 3D view has it
   dogDot = el("circle", { cx: -99, cy: -99, r: 6, class: "dog" }, svg);
   placeDogDot();
@@ -373,6 +506,34 @@ function render() {
   el("line", { x1: bx, x2: bx + bar * view.scale, y1: by, y2: by, class: "scalebar" }, svg);
   const st = el("text", { x: bx + (bar * view.scale) / 2 - 8, y: by - 5, class: "scaletext" }, svg);
   st.textContent = `${bar} m`;
+}
+
+function renderProblem(prob, segAnchor) {
+  // The message beside the first circle the error names, else beside the first segment
+  // (`segAnchor`, when the path on screen is this graph's), else the first tangent. The
+  // tangents of a graph with no path (the last valid one is drawn stale) are red dashes
+  // between the centres: there is no line to colour.
+  const d = state.doc, n = d.circles.length, g = el("g", { class: "problem" }, svg);
+  let anchor = null;
+  for (const k of segAnchor ? [] : prob.tangents) {
+    const [ax, ay] = toScreen(...d.circles[k].center), [bx, by] = toScreen(...d.circles[(k + 1) % n].center);
+    const line = el("line", { x1: ax, y1: ay, x2: bx, y2: by, class: "bad-tangent", "data-tangent": k }, g);
+    el("title", {}, line).textContent = `L${2 * (k + 1)} (${d.tangents[k]}, C${k + 1} → C${((k + 1) % n) + 1}): ${prob.msg}`;
+    anchor ??= { x: (ax + bx) / 2, y: (ay + by) / 2, r: 0 };
+  }
+  if (segAnchor) anchor = segAnchor;
+  if (prob.circles.size) {
+    const i = Math.min(...prob.circles), [sx, sy] = toScreen(...d.circles[i].center);
+    anchor = { x: sx, y: sy, r: d.circles[i].radius * view.scale };
+  }
+  if (!anchor) return; // nothing to point at: the status line says it
+  const lines = wrapText(prob.msg), lh = 14, w = 6.4 * Math.max(...lines.map((l) => l.length));
+  const x = Math.min(Math.max(anchor.x, w / 2 + 8), view.w - w / 2 - 8);
+  let y = anchor.y + anchor.r + 18; // below the circle, or above it when that is off the view
+  if (y + lh * lines.length > view.h - 24) y = Math.max(lh, anchor.y - anchor.r - 10 - lh * (lines.length - 1));
+  const t = el("text", { x: x.toFixed(1), y: y.toFixed(1), class: "errmsg" }, g);
+  // (a space ends each line but the last so that the text's textContent reads as the message)
+  lines.forEach((line, k) => { el("tspan", { x: x.toFixed(1), dy: k ? lh : 0 }, t).textContent = k < lines.length - 1 ? `${line} ` : line; });
 }
 
 function niceLength(x) {
@@ -474,6 +635,12 @@ svg.addEventListener("pointerup", (ev) => {
   }
 });
 
+svg.addEventListener("pointerleave", () => {
+  // no hover highlight or cursor position left behind once the pointer is elsewhere
+  $("cursor").textContent = "";
+  if (hoverCircle !== null && !drag) { hoverCircle = null; render(); }
+});
+
 svg.addEventListener("wheel", (ev) => {
   ev.preventDefault();
   const [sx, sy] = local(ev), [wx, wy] = toWorld(sx, sy);
@@ -486,6 +653,7 @@ svg.addEventListener("wheel", (ev) => {
 window.addEventListener("keydown", (ev) => {
   if (ev.target instanceof HTMLInputElement || ev.target instanceof HTMLSelectElement) return;
   if ((ev.key === "Delete" || ev.key === "Backspace") && state.selected !== null) { ev.preventDefault(); deleteCircle(state.selected); }
+  if ((ev.key === "[" || ev.key === "]") && state.selected !== null) { ev.preventDefault(); moveCircle(state.selected, ev.key === "[" ? -1 : +1); }
   if (ev.key === "Escape") { state.selected = null; render(); renderPanel(); }
 });
 
@@ -502,8 +670,9 @@ function renderPanel() {
   if (!d) return;
   $("closed").checked = d.closed;
   $("first-sense").value = d.first_sense;
-  const sel = state.selected, box = $("selection");
+  const sel = state.selected, box = $("selection"), n = d.circles.length, prob = problem();
   box.classList.toggle("none", sel === null);
+  box.classList.toggle("bad", sel !== null && !!prob && prob.circles.has(sel));
   if (sel === null) {
     $("sel-name").textContent = "no circle selected";
     for (const id of ["sel-x", "sel-y", "sel-r"]) $(id).value = "";
@@ -514,14 +683,28 @@ function renderPanel() {
       if (document.activeElement !== $(id)) $(id).value = v;
     }
   }
+  // an open path has a first and a last circle; round a closed one C1 swaps with Cn
+  $("move-earlier").disabled = sel === null || (!d.closed && sel === 0);
+  $("move-later").disabled = sel === null || (!d.closed && sel === n - 1);
+  // the input the error's field names, if it is on screen
+  const fieldInput = { speed: "speed", gait: "gait", size: "size", laps: "laps" };
+  const m = prob && prob.field && /^circles\[(\d+)\]\.(center|radius)/.exec(prob.field);
+  if (m && +m[1] === sel) fieldInput[prob.field] = m[2] === "radius" ? "sel-r" : "sel-x";
+  for (const id of ["speed", "gait", "size", "laps", "sel-x", "sel-y", "sel-r"]) {
+    const bad = !!prob && !!prob.field && fieldInput[prob.field] === id;
+    $(id).classList.toggle("bad", bad);
+    $(id).title = bad ? prob.msg : "";
+  }
+  $("laps").disabled = !d.closed; // the server walks an open path once
+  $("laps").closest("label").title = d.closed ? "Laps round the closed path" : "An open path is walked once (laps apply to closed paths)";
   const box2 = $("tangents");
   box2.replaceChildren();
-  const n = d.circles.length;
   d.tangents.forEach((t, k) => {
     const b = document.createElement("button");
-    b.className = `chip ${t}`;
+    const bad = !!prob && prob.tangents.has(k);
+    b.className = `chip ${t}` + (bad ? " bad" : "");
     b.dataset.tangent = k;
-    b.title = `L${2 * (k + 1)}: click to make it ${flip(t)}`;
+    b.title = (bad ? `${prob.msg} — ` : "") + `L${2 * (k + 1)}: click to make it ${flip(t)}`;
     b.innerHTML = `<b>L${2 * (k + 1)}</b> C${k + 1}→C${((k + 1) % n) + 1} ${t === "internal" ? "int" : "ext"}`;
     b.addEventListener("click", () => toggleTangent(k));
     box2.appendChild(b);
@@ -539,6 +722,8 @@ for (const [id, f] of [["sel-x", (c, v) => { c.center[0] = v; }], ["sel-y", (c, 
   });
 }
 $("delete").addEventListener("click", () => { if (state.selected !== null) deleteCircle(state.selected); });
+$("move-earlier").addEventListener("click", () => { if (state.selected !== null) moveCircle(state.selected, -1); });
+$("move-later").addEventListener("click", () => { if (state.selected !== null) moveCircle(state.selected, +1); });
 $("fit").addEventListener("click", fitView);
 
 function slider(id, key, fmt) {
@@ -554,6 +739,19 @@ function scheduleWalkOnly() {
 slider("speed", "speed", (v) => `${v.toFixed(2)} m/s`);
 slider("size", "size", (v) => v.toFixed(2));
 $("gait").addEventListener("change", (e) => { state.gait = e.target.value; scheduleWalkOnly(); });
+$("laps").addEventListener("input", (e) => {
+  // walk only a number in range; the field keeps what is typed until it loses focus
+  const v = parseFloat(e.target.value);
+  if (!Number.isFinite(v) || v < LAPS_RANGE[0] || v > LAPS_RANGE[1]) return;
+  state.laps = v;
+  scheduleWalkOnly();
+});
+$("laps").addEventListener("change", (e) => {
+  const v = parseFloat(e.target.value);
+  const laps = Number.isFinite(v) ? Math.min(LAPS_RANGE[1], Math.max(LAPS_RANGE[0], v)) : state.laps;
+  e.target.value = laps;
+  if (laps !== state.laps) { state.laps = laps; scheduleWalkOnly(); }
+});
 
 $("example").addEventListener("change", async (e) => {
   if (!e.target.value) return;
@@ -566,16 +764,76 @@ $("file-input").addEventListener("change", async (e) => {
   try { setDoc(JSON.parse(await f.text())); $("example").value = ""; } catch (err) { status(`${f.name}: ${err.message}`, "error"); }
   e.target.value = "";
 });
+// ---------------------------------------------------------------- downloads
+async function postForBlob(url, body) {
+  const res = await fetch(url, { method: "POST", body: JSON.stringify(body), headers: { "Content-Type": "application/json" } });
+  if (!res.ok) throw await apiError(res);
+  return res.blob();
+}
+
+let jobTimer = null;
+function job(msg, kind = "busy") {
+  // downloads report here, beside the graph's own status; a success fades after a while
+  const el = $("status-job");
+  el.textContent = msg;
+  el.className = kind;
+  clearTimeout(jobTimer);
+  if (kind === "ok") jobTimer = setTimeout(() => { if (el.textContent === msg) el.textContent = ""; }, 8000);
+}
+
 $("download").addEventListener("click", async () => {
   try {
-    const res = await fetch("/api/save", { method: "POST", body: JSON.stringify(state.doc), headers: { "Content-Type": "application/json" } });
-    if (!res.ok) throw new Error((await res.json()).error);
-    const url = URL.createObjectURL(await res.blob());
-    const a = Object.assign(document.createElement("a"), { href: url, download: "path-graph.json" });
-    document.body.appendChild(a); a.click(); a.remove();
-    setTimeout(() => URL.revokeObjectURL(url), 1000);
-    status("downloaded path-graph.json", "ok");
-  } catch (err) { status(`cannot save: ${err.message}`, "error"); }
+    saveBlob(await postForBlob("/api/save", state.doc), "path-graph.json");
+    job("downloaded path-graph.json", "ok");
+  } catch (err) { job(`cannot save: ${err.message}`, "error"); }
+});
+
+$("dl-glb").addEventListener("click", async () => {
+  // the GLB the 3D view plays, once it is the walk of the document as it is now
+  await walkUpToDate();
+  if (!glb || glb.key !== JSON.stringify(walkRequest())) return job(`no GLB of this path: ${editor.pathError || editor.walkError || "the walk failed"}`, "error");
+  saveBlob(new Blob([glb.data], { type: "model/gltf-binary" }), "walk.glb");
+  job("downloaded walk.glb", "ok");
+});
+
+$("dl-bvh").addEventListener("click", async () => {
+  const b = $("dl-bvh");
+  b.disabled = true;
+  job("writing BVH…");
+  try {
+    saveBlob(await postForBlob("/api/bvh", walkRequest()), "walk.bvh");
+    job("downloaded walk.bvh", "ok");
+  } catch (err) { job(`no BVH: ${err.message}`, "error"); } finally { b.disabled = false; }
+});
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+$("dl-mp4").addEventListener("click", async () => {
+  // One render at a time: the button stays disabled until this one is done or failed.
+  const b = $("dl-mp4");
+  if (b.disabled) return;
+  b.disabled = true;
+  job("rendering MP4…");
+  try {
+    const start = await api("/api/render", { ...walkRequest(), ...VIDEO_SIZE });
+    let st = { id: start.id, state: "queued", done: 0, total: start.frames, error: null, url: null };
+    editor.job = st;
+    while (st.state === "queued" || st.state === "running") {
+      const pct = st.total ? Math.floor((100 * st.done) / st.total) : 0;
+      job(st.state === "queued" ? "MP4 render queued…" : `rendering MP4 ${pct} %`);
+      b.textContent = st.state === "queued" ? "MP4 …" : `MP4 ${pct} %`;
+      await sleep(POLL_MS);
+      st = editor.job = await api(start.status_url);
+    }
+    if (st.state !== "done" || !st.url) throw new Error(st.error || `render ${st.state}`);
+    saveUrl(st.url, "walk.mp4");
+    job("downloaded walk.mp4", "ok");
+  } catch (err) {
+    job(`no MP4: ${err.message}`, "error");
+  } finally {
+    b.disabled = false;
+    b.textContent = "MP4";
+  }
 });
 
 // ---------------------------------------------------------------- 3D view
@@ -703,10 +961,11 @@ function showDog(buffer, check) {
       action = mixer.clipAction(clip);
       action.play();
       action.time = frac * clip.duration;
-      action.paused = !playing;
+      action.paused = !playing || scrubbing;
       mixer.update(0);
       const first = !editor.ready;
       if (first) placeCamera();
+      redraw();
       editor.check = check;
       editor.scene = {
         loads: editor.scene.loads + 1,
@@ -716,6 +975,7 @@ function showDog(buffer, check) {
         duration: clip.duration,
         bytes: buffer.byteLength,
       };
+      $("scrub").max = clip.duration.toFixed(3);
       editor.ready = true;
       resolve();
     }, (err) => reject(new Error(`cannot load the dog: ${err.message || err}`)));
@@ -732,6 +992,7 @@ function placeCamera() {
   controls.target.set(dogPos.x, 0.4, dogPos.z);
   camera.position.copy(dogPos).addScaledVector(left, 3.2).addScaledVector(fwd, 1.6).setY(1.5);
   controls.update();
+  redraw();
 }
 
 function resize3d() {
@@ -739,14 +1000,24 @@ function resize3d() {
   renderer.setSize(w, h, false);
   camera.aspect = w / Math.max(1, h);
   camera.updateProjectionMatrix();
+  redraw();
 }
 new ResizeObserver(resize3d).observe(host);
 
+// Frames are drawn only when something moves: the clip plays, the camera orbits (or its
+// damping settles), or `dirty` says the scene changed (a new dog, a seek, a resize). A
+// paused editor then costs nothing, which matters with software WebGL, where one frame
+// of this scene takes ~200 ms of the main thread that input and edits also need.
+let dirty = true;
+const redraw = () => { dirty = true; };
+controls.addEventListener("change", redraw);
+editor.renders = 0;
 const delta = new THREE.Vector3();
 function frame() {
   const dt = Math.min(clock.getDelta(), 0.1);
-  if (mixer) mixer.update(dt);
-  if (model && rootBone) {
+  const moving = !!action && !action.paused;
+  if (mixer && moving) mixer.update(dt);
+  if (model && rootBone && (moving || dirty)) {
     model.updateMatrixWorld(true);
     rootBone.getWorldPosition(dogPos);
     editor.dog = [dogPos.x, -dogPos.z];
@@ -760,9 +1031,14 @@ function frame() {
     sun.position.set(dogPos.x + 2, 6, dogPos.z + 3);
     sun.target.position.copy(dogPos);
     renderHud();
+    renderTime();
   }
-  controls.update();
-  renderer.render(scene, camera);
+  const orbiting = controls.update();
+  if (moving || dirty || orbiting) {
+    dirty = false;
+    renderer.render(scene, camera);
+    editor.renders++;
+  }
   requestAnimationFrame(frame);
 }
 requestAnimationFrame(frame);
@@ -771,24 +1047,66 @@ let hudText = "";
 function renderHud() {
   const c = editor.check;
   if (!c || !action) return;
-  const t = action.time, s = (t / Math.max(c.duration, 1e-9)) * c.length;
+  // the time is on the scrubber; here the distance walked of the whole walk
+  const laps = c.laps ?? 1, total = c.length * laps, s = (action.time / Math.max(c.duration, 1e-9)) * total;
   const ok = c.report.ok;
   const html = `<span class="big">${c.gait} · ${c.speed.toFixed(2)} m/s</span><br>` +
-    `t ${t.toFixed(1)} / ${c.duration.toFixed(1)} s · s ≈ ${s.toFixed(1)} m<br>` +
+    `s ≈ ${s.toFixed(1)} of ${total.toFixed(1)} m<br>` +
     `metrics: <span class="${ok ? "ok" : "bad"}">${ok ? "all hard limits met" : "hard limit broken"}</span>`;
   if (html !== hudText) { $("hud").innerHTML = html; hudText = html; }
 }
 
-$("play").addEventListener("click", () => {
-  playing = !playing;
-  if (action) action.paused = !playing;
+let shownTime = "";
+function renderTime() {
+  // the scrubber follows the clip, except while the user holds it
+  if (!action) return;
+  const t = action.time, txt = `${t.toFixed(1)} / ${action.getClip().duration.toFixed(1)} s`;
+  if (!scrubbing) $("scrub").value = t;
+  if (txt !== shownTime) { $("time-out").textContent = txt; shownTime = txt; }
+}
+
+function setPlaying(on) {
+  playing = on;
+  if (action) action.paused = !playing || scrubbing;
   $("play").textContent = playing ? "Pause" : "Play";
+  redraw();
+}
+$("play").addEventListener("click", () => setPlaying(!playing));
+$("follow").addEventListener("change", redraw); // paused: jump to the dog now
+
+// Seeking: the clip holds still while the scrubber is held (pointer or keys), then
+// plays on if it was playing.
+let scrubbing = false;
+const scrub = $("scrub");
+scrub.addEventListener("pointerdown", () => { scrubbing = true; if (action) action.paused = true; });
+scrub.addEventListener("input", () => seek(parseFloat(scrub.value)));
+const release = () => { if (!scrubbing) return; scrubbing = false; if (action) action.paused = !playing; };
+scrub.addEventListener("pointerup", release);
+scrub.addEventListener("pointercancel", release);
+scrub.addEventListener("change", release);
+
+function seek(t) {
+  if (!action || !Number.isFinite(t)) return;
+  action.time = Math.min(Math.max(0, t), action.getClip().duration);
+  mixer.update(0);
+  renderTime();
+  redraw();
+}
+
+window.addEventListener("keydown", (ev) => {
+  // space plays/pauses unless a control has the focus (it would press or type there too)
+  if (ev.key !== " " || ev.target instanceof HTMLInputElement || ev.target instanceof HTMLSelectElement || ev.target instanceof HTMLButtonElement) return;
+  ev.preventDefault();
+  setPlaying(!playing);
 });
 
 // ---------------------------------------------------------------- for tests and scripts
 editor.toScreen = (x, y) => toScreen(x, y); // world metres -> pixels in the SVG
 editor.busy = () => pathBusy || !$("loading").hidden || walkTimer !== null;
-editor.seek = (t) => { if (action) { action.time = t; mixer.update(0); } };
+editor.seek = (t) => seek(t);
+editor.time = () => (action ? action.time : null); // seconds into the clip on screen
+editor.playing = () => !!action && !action.paused;
+editor.setDoc = (doc) => setDoc(doc); // load a document as the Open… button does
 editor.placeCamera = () => { if (model) placeCamera(); };
 editor.select = (i) => { state.selected = i; render(); renderPanel(); };
 
