@@ -365,6 +365,7 @@ def test_cli_edit_prints_the_url_and_serves() -> None:
         (lambda d: d["tangents"].__setitem__(3, "other"), "tangents[3]", [], [3]),
         (lambda d: d.update(closed="yes"), "closed", [], []),
         (lambda d: d.update(colour="red"), "colour", [], []),
+        (lambda d: d["tangents"].__setitem__(0, "external"), "tangents", [], []),  # parity
     ],
 )
 def test_errors_name_the_field_circles_and_tangents(
@@ -399,6 +400,8 @@ def test_laps_lengthen_the_walk_of_a_closed_graph_only(client: TestClient) -> No
     a = client.post("/api/check", json={"graph": short_open()}).json()
     b = client.post("/api/check", json={"graph": short_open(), "laps": 3}).json()
     assert b["laps"] == 1 and b["frames"] == a["frames"]  # an open path is walked once
+    bad = client.post("/api/check", json={"graph": short_open(), "laps": "abc"})
+    assert "'laps' must be a number" in error_of(bad)
 
 
 def test_bvh_is_the_walk_as_a_download(client: TestClient) -> None:

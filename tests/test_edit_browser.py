@@ -156,10 +156,10 @@ def test_toggling_one_tangent_of_a_closed_graph_shows_the_error(page: Any) -> No
     assert editor(page, "e.state.doc.tangents[0]") == "external"
     msg = page.locator("#status-msg")
     assert "odd number" in msg.text_content() and "error" in msg.get_attribute("class")
-    # the circle the server's answer names (C1, which could not be re-entered) is red
-    named = editor(page, "e.pathProblem.circles")
-    assert named == [1] and bad_circles(page) == [0]
-    assert page.locator("#editor text.errmsg").text_content() == msg.text_content()
+    # the answer names the tangents as a whole (switching any one of them fixes it), no circle
+    assert editor(page, "e.pathProblem.field") == "tangents"
+    assert editor(page, "e.pathProblem.circles") == [] and bad_circles(page) == []
+    assert "bad" in page.locator("#tangents").get_attribute("class")
     # the last valid path stays drawn (greyed), and the dog of it stays in the 3D view
     assert page.locator("#editor polyline.path.stale").count() == 16
     assert editor(page, "e.path.length") == before
@@ -171,6 +171,7 @@ def test_toggling_one_tangent_of_a_closed_graph_shows_the_error(page: Any) -> No
     assert editor(page, "e.path.length") != pytest.approx(before)
     assert "ok" in msg.get_attribute("class")
     assert bad_circles(page) == [] and page.locator("#editor .errmsg").count() == 0
+    assert "bad" not in (page.locator("#tangents").get_attribute("class") or "")
     reqs = editor(page, "e.requests.filter(r => r.url === '/api/path').map(r => r.status)")
     assert reqs[-2:] == [400, 200]
 

@@ -344,7 +344,7 @@ ERROR_CASES = {
             "tangents": ["internal", "external", "external"],
             "closed": True,
         },
-        r"closed graph has 1 internal tangents.*even",
+        r"even number of internal tangents, got 1: an odd number",
     ),
     "contradictory_senses": (
         {

@@ -354,7 +354,9 @@ def walk_spec(req: Any, fields: tuple[str, ...] = WALK_FIELDS) -> WalkSpec:
     graph, path = _path(req["graph"])
     speed = _number(req, "speed", 1.0, 0.05, 10.0)
     size = _number(req, "size", 1.0, 0.2, 5.0)
-    laps = _number(req, "laps", 1.0, 0.05, 50.0) if graph.closed else 1.0
+    laps = _number(req, "laps", 1.0, 0.05, 50.0)
+    if not graph.closed:
+        laps = 1.0  # an open path is walked once; the page may still send its laps control
     gait = _choice(req, "gait", "walk", GAITS)
     spec = WalkSpec(graph, path, speed, gait, size, laps)
     if spec.duration > MAX_WALK_SECONDS:

@@ -193,8 +193,9 @@ def senses_from_tangents(
         n_internal = sum(t == "internal" for t in tangents)
         if n_internal % 2:
             raise InputError(
-                f"closed graph has {n_internal} internal tangents: an odd number flips the "
-                "sense on the way round, so C1 could not be re-entered; make it even"
+                f"tangents: a closed graph needs an even number of internal tangents, got "
+                f"{n_internal}: an odd number flips the sense on the way round, so the loop "
+                "cannot close; switch one tangent"
             )
     return senses
 

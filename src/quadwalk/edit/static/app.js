@@ -699,6 +699,9 @@ function renderPanel() {
   $("laps").closest("label").title = d.closed ? "Laps round the closed path" : "An open path is walked once (laps apply to closed paths)";
   const box2 = $("tangents");
   box2.replaceChildren();
+  // an error about the tangents as a whole (the parity of a closed graph): any one may fix it
+  box2.classList.toggle("bad", !!prob && prob.field === "tangents");
+  box2.title = prob && prob.field === "tangents" ? prob.msg : "";
   d.tangents.forEach((t, k) => {
     const b = document.createElement("button");
     const bad = !!prob && prob.tangents.has(k);
