@@ -209,6 +209,37 @@ def test_dragging_a_circle_moves_it_and_the_path(page: Any) -> None:
     assert editor(page, "e.state.selected") == 3
 
 
+def test_undo_takes_back_a_whole_drag_and_redo_replays_it(page: Any) -> None:
+    moved = editor(page, "e.state.doc.circles[3].center")
+    length = editor(page, "e.path.length")
+    past = editor(page, "e.history().past")
+    c = editor(page, "e.state.doc.circles[2].center")
+    box = page.locator("#editor").bounding_box()
+    sx, sy = editor(page, f"e.toScreen({c[0]}, {c[1]})")
+    page.mouse.move(box["x"] + sx, box["y"] + sy)
+    page.mouse.down()
+    for k in range(1, 8):  # seven pointer moves, one edit
+        page.mouse.move(box["x"] + sx, box["y"] + sy + 3 * k)
+    page.mouse.up()
+    settle(page)
+    assert editor(page, "e.history().past") == past + 1
+    assert editor(page, "e.state.doc.circles[2].center") != c
+    page.locator("#undo").click()
+    settle(page)
+    assert editor(page, "e.state.doc.circles[2].center") == c
+    assert editor(page, "e.state.doc.circles[3].center") == moved  # the earlier drag stays
+    assert editor(page, "e.path.length") == pytest.approx(length)
+    assert not page.locator("#redo").is_disabled()
+    page.locator("#editor").focus()
+    page.keyboard.press("Control+Shift+Z")
+    settle(page)
+    assert editor(page, "e.state.doc.circles[2].center") != c
+    page.keyboard.press("Control+Z")
+    settle(page)
+    assert editor(page, "e.state.doc.circles[2].center") == c
+    assert editor(page, "e.path.length") == pytest.approx(length)
+
+
 def test_an_invalid_radius_shows_the_library_message(page: Any) -> None:
     page.locator("#sel-r").fill("0.15")
     settle(page)

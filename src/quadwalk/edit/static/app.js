@@ -246,8 +246,40 @@ let pathSeq = 0, pathBusy = false, pathAgain = false;
 let walkSeq = 0, walkTimer = null, walkAbort = null, walkPromise = Promise.resolve();
 let glb = null; // {data: ArrayBuffer, key: JSON of the walk request it answers}
 
-function changed({ immediate = false } = {}) {
+// Undo history of the document: one entry per edit, one per whole drag (not per pointer move).
+const history = { past: [], future: [], current: null, limit: 200 };
+
+function record() {
+  const snap = JSON.stringify(state.doc);
+  if (snap === history.current) return;
+  if (history.current !== null) {
+    history.past.push(history.current);
+    if (history.past.length > history.limit) history.past.shift();
+  }
+  history.current = snap;
+  history.future = [];
+  renderUndo();
+}
+
+function stepHistory(back) {
+  const from = back ? history.past : history.future, to = back ? history.future : history.past;
+  if (!from.length) return;
+  to.push(history.current);
+  history.current = from.pop();
+  state.doc = JSON.parse(history.current);
+  if (state.selected !== null && state.selected >= state.doc.circles.length) state.selected = null;
+  changed({ record: false });
+  renderUndo();
+}
+
+function renderUndo() {
+  $("undo").disabled = !history.past.length;
+  $("redo").disabled = !history.future.length;
+}
+
+function changed({ immediate = false, record: rec = true } = {}) {
   editor.edits++;
+  if (rec && !drag) record(); // a drag is recorded once, when it ends
   requestPath();
   clearTimeout(walkTimer);
   walkTimer = setTimeout(() => { walkTimer = null; requestWalk(); }, immediate ? 0 : WALK_DEBOUNCE_MS);
@@ -626,7 +658,7 @@ svg.addEventListener("pointerup", (ev) => {
   const [sx, sy] = local(ev);
   const dr = drag;
   drag = null;
-  if (dr.moved) return;
+  if (dr.moved) { if (dr.mode !== "pan") record(); return; }
   if (dr.mode === "move" || dr.mode === "radius") { state.selected = dr.i; render(); renderPanel(); }
   else if (dr.mode === "tangent") toggleTangent(dr.k);
   else if (dr.mode === "pan") {
@@ -655,7 +687,11 @@ window.addEventListener("keydown", (ev) => {
   if ((ev.key === "Delete" || ev.key === "Backspace") && state.selected !== null) { ev.preventDefault(); deleteCircle(state.selected); }
   if ((ev.key === "[" || ev.key === "]") && state.selected !== null) { ev.preventDefault(); moveCircle(state.selected, ev.key === "[" ? -1 : +1); }
   if (ev.key === "Escape") { state.selected = null; render(); renderPanel(); }
+  if ((ev.ctrlKey || ev.metaKey) && ev.key.toLowerCase() === "z") { ev.preventDefault(); stepHistory(!ev.shiftKey); }
+  if ((ev.ctrlKey || ev.metaKey) && ev.key.toLowerCase() === "y") { ev.preventDefault(); stepHistory(false); }
 });
+$("undo").addEventListener("click", () => stepHistory(true));
+$("redo").addEventListener("click", () => stepHistory(false));
 
 new ResizeObserver(() => {
   const b = svg.getBoundingClientRect();
@@ -1112,6 +1148,7 @@ editor.playing = () => !!action && !action.paused;
 editor.setDoc = (doc) => setDoc(doc); // load a document as the Open… button does
 editor.placeCamera = () => { if (model) placeCamera(); };
 editor.select = (i) => { state.selected = i; render(); renderPanel(); };
+editor.history = () => ({ past: history.past.length, future: history.future.length });
 
 // ---------------------------------------------------------------- start
 (async function start() {
