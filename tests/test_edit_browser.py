@@ -453,6 +453,45 @@ def test_mp4_download_of_a_short_open_path(page: Any, tmp_path: FilePath) -> Non
     assert page.locator("#status-job").text_content() == "downloaded walk.mp4"
 
 
+def test_start_and_end_angles_of_an_open_path(page: Any) -> None:
+    page.locator("#example").select_option("open")
+    settle(page)
+    assert page.locator("#ends").is_visible()
+    assert page.locator("#start-angle").input_value() == "90"  # from the file
+    page.locator("#start-angle").fill("180")
+    page.locator("#start-angle").press("Enter")
+    settle(page)
+    assert editor(page, "e.state.doc.start_angle") == 180
+    c1 = editor(page, "e.state.doc.circles[0]")
+    start = editor(page, "e.path.segments[0].start")
+    assert start == pytest.approx([c1["center"][0] - c1["radius"], c1["center"][1]], abs=1e-9)
+    # drag the end square a quarter turn round the last circle
+    c4 = editor(page, "e.state.doc.circles[3]")
+    end = editor(page, "e.path.segments.at(-1).end")
+    assert editor(page, "e.state.doc.end_angle") == -90
+    box = page.locator("#editor").bounding_box()
+    sx, sy = editor(page, f"e.toScreen({end[0]}, {end[1]})")
+    tx, ty = editor(page, f"e.toScreen({c4['center'][0] + c4['radius']}, {c4['center'][1]})")
+    page.mouse.move(box["x"] + sx, box["y"] + sy)
+    page.mouse.down()
+    for k in range(1, 6):
+        page.mouse.move(box["x"] + sx + (tx - sx) * k / 5, box["y"] + sy + (ty - sy) * k / 5)
+    page.mouse.up()
+    settle(page)
+    assert editor(page, "e.state.doc.end_angle") == 0
+    assert editor(page, "e.state.doc.circles[3].center") == c4["center"]  # not moved
+    end = editor(page, "e.path.segments.at(-1).end")
+    assert end == pytest.approx([c4["center"][0] + c4["radius"], c4["center"][1]], abs=1e-9)
+    assert page.locator("#end-angle").input_value() == "0"
+    # empty: back to the tangent point
+    page.locator("#start-angle").fill("")
+    page.locator("#start-angle").press("Enter")
+    settle(page)
+    assert editor(page, "'start_angle' in e.state.doc") is False
+    assert editor(page, "e.path.segments[0].kind") == "line"  # starts where L2 leaves C1
+    assert editor(page, "e.pathError") is None
+
+
 def test_screenshot(page: Any, tmp_path: FilePath) -> None:
     # the picture of the README: Fig. 2 from the examples menu, C4 selected, the dog paused
     page.locator("#example").select_option("fig2")

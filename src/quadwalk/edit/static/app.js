@@ -522,10 +522,10 @@ function render() {
     }
     if (!p.closed && p.segments.length) {
       const [ax, ay] = toScreen(...p.segments[0].start);
-      el("circle", { cx: ax, cy: ay, r: 5, class: "endpoint" }, svg);
+      el("circle", { cx: ax, cy: ay, r: 5, class: "endpoint" + (d.start_angle !== undefined ? " set" : "") }, svg);
       const last = p.segments[p.segments.length - 1];
       const [bx, by] = toScreen(...last.end);
-      el("rect", { x: bx - 4.5, y: by - 4.5, width: 9, height: 9, class: "endpoint" }, svg);
+      el("rect", { x: bx - 4.5, y: by - 4.5, width: 9, height: 9, class: "endpoint" + (d.end_angle !== undefined ? " set" : "") }, svg);
     }
   }
   if (prob) renderProblem(prob, stale ? null : segAnchor);
@@ -611,8 +611,10 @@ svg.addEventListener("pointerdown", (ev) => {
   svg.focus();
   const [sx, sy] = local(ev);
   const tangent = ev.target.getAttribute && ev.target.getAttribute("data-tangent");
-  const hit = hitCircle(sx, sy);
-  if (hit) {
+  const hit = hitCircle(sx, sy), end = hitEnd(sx, sy);
+  if (end) {
+    drag = { mode: "angle", end, sx, sy, moved: false };
+  } else if (hit) {
     const c = state.doc.circles[hit.i];
     drag = { mode: hit.part === "rim" ? "radius" : "move", i: hit.i, sx, sy, moved: false, c0: [...c.center] };
   } else if (tangent !== null && tangent !== undefined) {
@@ -623,6 +625,24 @@ svg.addEventListener("pointerdown", (ev) => {
   svg.setPointerCapture(ev.pointerId);
 });
 
+function hitEnd(sx, sy) {
+  // "start" | "end" when the pointer is on an open path's start dot or end square
+  const d = state.doc, p = editor.path;
+  if (d.closed || !p || p.closed || editor.pathError || !p.segments.length) return null;
+  const near = ([x, y]) => { const [qx, qy] = toScreen(x, y); return Math.hypot(sx - qx, sy - qy) < 8; };
+  if (near(p.segments[0].start)) return "start";
+  if (near(p.segments[p.segments.length - 1].end)) return "end";
+  return null;
+}
+
+function setEndAngle(which, degrees) {
+  // where the open walk starts on C1 / ends on Cn, degrees ccw from +x; null: the tangent point
+  const key = which === "start" ? "start_angle" : "end_angle";
+  if (degrees === null) delete state.doc[key];
+  else state.doc[key] = round(degrees, 10);
+  changed();
+}
+
 svg.addEventListener("pointermove", (ev) => {
   const [sx, sy] = local(ev);
   const [wx, wy] = toWorld(sx, sy);
@@ -630,14 +650,17 @@ svg.addEventListener("pointermove", (ev) => {
   if (!drag) {
     const hit = hitCircle(sx, sy);
     const h = hit ? hit.i : null;
-    svg.style.cursor = hit ? (hit.part === "rim" ? "ew-resize" : "move") : "crosshair";
+    svg.style.cursor = hitEnd(sx, sy) ? "grab" : hit ? (hit.part === "rim" ? "ew-resize" : "move") : "crosshair";
     if (h !== hoverCircle) { hoverCircle = h; render(); }
     return;
   }
   if (Math.hypot(sx - drag.sx, sy - drag.sy) > 3) drag.moved = true;
   if (!drag.moved) return;
   const c = drag.i !== undefined ? state.doc.circles[drag.i] : null;
-  if (drag.mode === "move") {
+  if (drag.mode === "angle") {
+    const d = state.doc, k = drag.end === "start" ? 0 : d.circles.length - 1, [cx, cy] = d.circles[k].center;
+    setEndAngle(drag.end, Math.round((Math.atan2(wy - cy, wx - cx) * 180) / Math.PI)); // whole degrees, (-180, 180]
+  } else if (drag.mode === "move") {
     const [x0, y0] = toWorld(drag.sx, drag.sy);
     c.center = [round(drag.c0[0] + wx - x0), round(drag.c0[1] + wy - y0)];
     state.selected = drag.i;
@@ -731,6 +754,14 @@ function renderPanel() {
     $(id).classList.toggle("bad", bad);
     $(id).title = bad ? prob.msg : "";
   }
+  $("ends").hidden = d.closed;
+  for (const [id, key] of [["start-angle", "start_angle"], ["end-angle", "end_angle"]]) {
+    if (document.activeElement !== $(id)) $(id).value = d[key] ?? "";
+    const bad = !!prob && prob.field === key;
+    $(id).classList.toggle("bad", bad);
+    $(id).title = bad ? prob.msg : "";
+  }
+  $("end-name").textContent = `C${n}`;
   $("laps").disabled = !d.closed; // the server walks an open path once
   $("laps").closest("label").title = d.closed ? "Laps round the closed path" : "An open path is walked once (laps apply to closed paths)";
   const box2 = $("tangents");
@@ -751,6 +782,12 @@ function renderPanel() {
 }
 
 $("closed").addEventListener("change", (e) => setClosed(e.target.checked));
+for (const [id, which] of [["start-angle", "start"], ["end-angle", "end"]]) {
+  $(id).addEventListener("change", (e) => {
+    const v = e.target.value.trim() === "" ? null : parseFloat(e.target.value);
+    if (v === null || Number.isFinite(v)) setEndAngle(which, v);
+  });
+}
 $("first-sense").addEventListener("change", (e) => { state.doc.first_sense = e.target.value; changed(); });
 for (const [id, f] of [["sel-x", (c, v) => { c.center[0] = v; }], ["sel-y", (c, v) => { c.center[1] = v; }], ["sel-r", (c, v) => { c.radius = v; }]]) {
   $(id).addEventListener("input", (e) => {
