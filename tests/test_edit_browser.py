@@ -453,6 +453,18 @@ def test_mp4_download_of_a_short_open_path(page: Any, tmp_path: FilePath) -> Non
     assert page.locator("#status-job").text_content() == "downloaded walk.mp4"
 
 
+def test_the_metrics_table_is_the_walks_report(page: Any) -> None:
+    page.locator("#metrics summary").click()
+    rows = page.locator("#metrics-table tbody tr")
+    report = editor(page, "e.check.report")
+    assert rows.count() == len(report["metrics"]) > 10
+    for i, m in enumerate(report["metrics"]):
+        cells = rows.nth(i).locator("td").all_inner_texts()
+        assert cells[0] == m["name"] and cells[1].endswith(m["unit"])
+        assert cells[3] == ("" if m["limit"] is None else "ok" if m["ok"] else "FAIL")
+    page.locator("#metrics summary").click()  # closed again: the dog stays in view
+
+
 def test_start_and_end_angles_of_an_open_path(page: Any) -> None:
     page.locator("#example").select_option("open")
     settle(page)

@@ -1043,6 +1043,7 @@ function showDog(buffer, check) {
       if (first) placeCamera();
       redraw();
       editor.check = check;
+      renderMetrics(check);
       editor.scene = {
         loads: editor.scene.loads + 1,
         bones: skinned ? skinned.skeleton.bones.length : 0,
@@ -1118,6 +1119,27 @@ function frame() {
   requestAnimationFrame(frame);
 }
 requestAnimationFrame(frame);
+
+function renderMetrics(check) {
+  // the table `quadwalk check` prints, for the dog on screen
+  const body = $("metrics-table").tBodies[0];
+  body.replaceChildren();
+  const fmt = (v) => (Math.abs(v) >= 1e4 || (v !== 0 && Math.abs(v) < 1e-3) ? v.toExponential(2) : +v.toPrecision(4)).toString();
+  for (const m of (check && check.report && check.report.metrics) || []) {
+    const tr = document.createElement("tr");
+    tr.className = m.ok ? "" : "fail";
+    tr.title = m.detail || "";
+    const cells = [m.name, `${fmt(m.value)} ${m.unit}`, m.limit === null ? "" : fmt(m.limit), m.limit === null ? "" : m.ok ? "ok" : "FAIL"];
+    cells.forEach((text, k) => {
+      const td = document.createElement("td");
+      td.textContent = text;
+      if (k === 1 || k === 2) td.className = "num";
+      if (k === 3 && m.ok) td.className = "ok";
+      tr.appendChild(td);
+    });
+    body.appendChild(tr);
+  }
+}
 
 let hudText = "";
 function renderHud() {
