@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import socket
 import struct
 import subprocess
@@ -10,6 +11,7 @@ import sys
 import time
 from pathlib import Path as FilePath
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
@@ -491,7 +493,8 @@ def test_openapi_documents_every_endpoint_and_its_body(client: TestClient) -> No
     paths = spec["paths"]
     for url, model in (("/api/path", "GraphDoc"), ("/api/save", "GraphDoc"),
                        ("/api/walk", "WalkRequest"), ("/api/check", "WalkRequest"),
-                       ("/api/bvh", "WalkRequest"), ("/api/render", "RenderRequest")):  # fmt: skip
+                       ("/api/bvh", "WalkRequest"), ("/api/render", "RenderRequest"),
+                       ("/api/route", "RouteRequest")):  # fmt: skip
         body = paths[url]["post"]["requestBody"]["content"]["application/json"]["schema"]
         assert body == {"$ref": f"#/components/schemas/{model}"}, url
         assert "400" in paths[url]["post"]["responses"], url
@@ -499,7 +502,8 @@ def test_openapi_documents_every_endpoint_and_its_body(client: TestClient) -> No
                 "/api/render/{job_id}/video"):  # fmt: skip
         assert "get" in paths[url]
     schemas = spec["components"]["schemas"]
-    for name in ("GraphDoc", "CircleDoc", "WalkRequest", "RenderRequest", "ApiError"):
+    for name in ("GraphDoc", "CircleDoc", "WalkRequest", "RenderRequest", "RouteRequest",
+                 "ApiError"):  # fmt: skip
         assert name in schemas
     refs = {v for v in _values(spec) if isinstance(v, str) and v.startswith("#/")}
     for ref in refs:  # every reference resolves inside the document
@@ -630,3 +634,81 @@ def test_vendored_three_is_npm_three_unchanged() -> None:
     assert len(pairs) == 6
     for ours, theirs in pairs.items():
         assert (STATIC / "three" / ours).read_bytes() == (npm / theirs).read_bytes(), ours
+
+
+# ------------------------------------------------------------------ /api/route
+
+
+def test_route_through_points_is_a_path_graph_the_dog_walks(client: TestClient) -> None:
+    from quadwalk.route.plan import plan_route
+
+    pts = [[0.0, 0.0], [5.0, 2.0], [10.0, 0.0]]
+    r = client.post("/api/route", json={"points": pts, "min_radius": 1.0})
+    assert r.status_code == 200, r.content
+    got = r.json()
+    assert got["mode"] == "waypoints"
+    # the same route as the library's, headings towards the next point by default
+    plan = plan_route((0, 0, math.atan2(2, 5)), (10, 0, math.atan2(-2, 5)), 1.0, via=[pts[1]])
+    assert got["length"] == pytest.approx(plan.length, rel=1e-9)
+    path = build_path(path_graph_from_dict(got["graph"]))
+    assert path.total_length == pytest.approx(got["length"], rel=1e-9)
+    ends = path.evaluate(np.array([0.0, path.total_length])).position
+    assert ends == pytest.approx(np.array([pts[0], pts[-1]]), abs=1e-9)
+    assert path.nearest([pts[1]])[1][0] == pytest.approx(0.0, abs=1e-6)  # through the waypoint
+    walked = client.post("/api/check", json={"graph": got["graph"]})
+    assert walked.status_code == 200 and walked.json()["report"]["ok"]
+
+
+def test_route_modes_and_headings(client: TestClient) -> None:
+    r = client.post("/api/route", json={"points": [[0, 0], [6, 0]], "start_heading": 90,
+                                        "goal_heading": -90})  # fmt: skip
+    got = r.json()
+    assert got["mode"] == "dubins" and got["detail"].startswith("Dubins RSR")
+    assert got["length"] == pytest.approx(math.pi + 4.0)  # two quarter turns of r = 1 and 4 m
+    c = client.post("/api/route", json={"points": [[0, 0], [4, 0], [4, 4]], "corners": True,
+                                        "min_radius": 0.5}).json()  # fmt: skip
+    assert c["mode"] == "corners" and c["length"] == pytest.approx(8 - 2 * 0.5 + math.pi * 0.25)
+
+
+TWO = [[0, 0], [1, 0]]
+
+
+@pytest.mark.parametrize(
+    ("body", "message", "field"),
+    [
+        ({"points": [[0, 0]]}, "'points' must be a list of 2 to 50 points", "points"),
+        ({"points": [[0, 0], [1, "a"]]}, "points[1] must be [x, y]", "points[1]"),
+        ({"points": [[0, 0], [0, 0]]}, "points[1] repeats points[0]", "points[1]"),
+        ({"points": TWO, "min_radius": 0}, "'min_radius' must be between", "min_radius"),
+        ({"points": TWO, "corners": "yes"}, "'corners' must be true or false", "corners"),
+        ({"points": TWO, "start_heading": "n"}, "'start_heading' must be a number",
+         "start_heading"),
+        ({"pts": []}, "unknown field 'pts'", "pts"),
+        ([1, 2], "expected a JSON object", None),
+    ],
+)  # fmt: skip
+def test_route_errors_name_the_field(client: TestClient, body, message: str, field) -> None:
+    r = client.post("/api/route", json=body)
+    assert message in error_of(r)
+    assert r.json()["field"] == field
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    body=st.one_of(
+        st.fixed_dictionaries(
+            {"points": st.lists(st.lists(st.floats(-30, 30), min_size=2, max_size=2), min_size=2,
+                                max_size=6)},
+            optional={"min_radius": st.floats(0.1, 5), "corners": st.booleans(),
+                      "start_heading": st.floats(-360, 360), "goal_heading": st.floats(-360, 360)},
+        ),
+        json_values,
+    )
+)  # fmt: skip
+def test_no_500_from_any_route_body(client: TestClient, body) -> None:
+    r = client.post("/api/route", json=body)
+    assert r.status_code in (200, 400), (body, r.content[:300])
+    if r.status_code == 200:  # whatever comes back is a valid graph
+        path_graph_from_dict(r.json()["graph"])
+    else:
+        error_of(r)

@@ -42,6 +42,6 @@ def test_api_docs_render_offline_with_every_endpoint() -> None:
             browser.close()
     assert "quadwalk editor API" in title
     for p in ("/api/path", "/api/walk", "/api/check", "/api/bvh", "/api/render",
-              "/api/render/{job_id}", "/api/save"):  # fmt: skip
+              "/api/render/{job_id}", "/api/route", "/api/save"):  # fmt: skip
         assert p in paths, (p, paths)
     assert errors == [] and outside == [], (errors, outside)

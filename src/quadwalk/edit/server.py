@@ -17,6 +17,7 @@ docs at ``/docs`` with Swagger UI vendored in ``static/swagger``):
                                 background into the server's own temporary folder
 ``GET  /api/render/{id}``       the job's state and progress
 ``GET  /api/render/{id}/video`` the finished MP4 (attachment)
+``POST /api/route``             points -> a generated path graph through them
 ``POST /api/save``              graph document -> the validated document (attachment)
 
 Every user error is a 4xx with ``{"error", "field", "circles", "tangents",
@@ -79,6 +80,9 @@ CAMERAS = ("follow", "chase", "top", "fixed")
 EXAMPLES = ("fig2", "figure8", "open")
 WALK_FIELDS = ("graph", "speed", "gait", "size", "laps")
 RENDER_FIELDS = (*WALK_FIELDS, "width", "height", "camera")
+ROUTE_FIELDS = ("points", "min_radius", "corners", "start_heading", "goal_heading")
+#: Most points of one route request.
+MAX_ROUTE_POINTS = 50
 
 STATIC = FilePath(str(resources.files("quadwalk.edit") / "static"))
 log = logging.getLogger("quadwalk.edit")
@@ -131,6 +135,32 @@ class RenderRequest(WalkRequest):
     width: int = Field(640, ge=64, le=1920, multiple_of=2, description="pixels")
     height: int = Field(360, ge=64, le=1080, multiple_of=2, description="pixels")
     camera: Literal["follow", "chase", "top", "fixed"] = "follow"
+
+
+class RouteRequest(BaseModel):
+    """Points to route through, start to goal (the paper's open problem: path generation)."""
+
+    model_config = ConfigDict(extra="forbid")
+    points: list[tuple[float, float]] = Field(
+        min_length=2, max_length=50, description="start, waypoints..., goal; metres"
+    )
+    min_radius: float = Field(1.0, gt=0, le=100, description="smallest turning radius, metres")
+    corners: bool = Field(
+        False, description="keep the polyline and round its corners, instead of the shortest route"
+    )
+    start_heading: float | None = Field(
+        None, description="degrees ccw from +x; default: towards the second point"
+    )
+    goal_heading: float | None = Field(
+        None, description="degrees; default: the direction from the last-but-one point"
+    )
+
+
+class RouteInfo(BaseModel):
+    graph: dict[str, Any] = Field(description="the generated path graph document")
+    length: float = Field(description="metres")
+    mode: Literal["dubins", "waypoints", "corners"]
+    detail: str
 
 
 class ApiError(BaseModel):
@@ -188,10 +218,10 @@ class BodyTooLargeError(Exception):
 
 
 _CIRCLE_FIELD = re.compile(r"^C(\d+): (center|radius|sense)\b")
-_LIST_FIELD = re.compile(r"^(tangents)\[(\d+)\]")
+_LIST_FIELD = re.compile(r"^(tangents|points)\[(\d+)\]")
 _TOP_FIELD = re.compile(
     r"^'?(circles|tangents|closed|first_sense|start_angle|end_angle|name|speed|gait|size|laps"
-    r"|graph|width|height|camera)'?\b"
+    r"|graph|width|height|camera|points|min_radius|corners|start_heading|goal_heading)'?\b"
 )
 
 
@@ -215,7 +245,8 @@ def error_body(message: str, n_circles: int | None = None, closed: bool = False)
         field_name = f"circles[{int(m[1]) - 1}].{m[2]}"
     elif m := _LIST_FIELD.match(message):
         field_name = f"{m[1]}[{m[2]}]"
-        tangents.add(int(m[2]))
+        if m[1] == "tangents":
+            tangents.add(int(m[2]))
     elif m := re.match(r"^C(\d+):", message):
         field_name = f"circles[{int(m[1]) - 1}]"
     elif m := _TOP_FIELD.match(message):
@@ -401,6 +432,51 @@ def summary(spec: WalkSpec, anim: Any) -> dict[str, Any]:
     }
 
 
+def route_doc(req: Any) -> dict[str, Any]:
+    """Validate a route request and generate its path graph (see :class:`RouteRequest`)."""
+    from quadwalk.path import path_graph_to_dict
+    from quadwalk.route.plan import plan_route
+
+    if not isinstance(req, dict):
+        raise InputError('expected a JSON object {"points": [[x, y], ...], "min_radius", ...}')
+    unknown = sorted(set(req) - set(ROUTE_FIELDS))
+    if unknown:
+        raise InputError(f"unknown field {unknown[0]!r} (known: {', '.join(sorted(ROUTE_FIELDS))})")
+    pts = req.get("points")
+    if not isinstance(pts, list) or not 2 <= len(pts) <= MAX_ROUTE_POINTS:
+        raise InputError(
+            f"'points' must be a list of 2 to {MAX_ROUTE_POINTS} points [x, y] "
+            "(start, waypoints..., goal)"
+        )
+    points = []
+    for i, p in enumerate(pts):
+        ok = isinstance(p, list) and len(p) == 2
+        ok = ok and all(not isinstance(v, bool) and isinstance(v, int | float) for v in p)
+        if not ok or not all(math.isfinite(v) and abs(v) <= 1e6 for v in p):
+            raise InputError(
+                f"points[{i}] must be [x, y] in metres within 1e6, got {json.dumps(p)}"
+            )
+        points.append((float(p[0]), float(p[1])))
+    for i in range(1, len(points)):
+        if points[i] == points[i - 1]:
+            raise InputError(f"points[{i}] repeats points[{i - 1}]: nothing to route between them")
+    radius = _number(req, "min_radius", 1.0, 1e-3, 100.0)
+    corners = req.get("corners", False)
+    if not isinstance(corners, bool):
+        raise InputError(f"'corners' must be true or false, got {json.dumps(corners)}")
+    headings = []
+    for key, (a, b) in (("start_heading", points[:2]), ("goal_heading", points[-2:])):
+        if req.get(key) is None:
+            headings.append(math.atan2(b[1] - a[1], b[0] - a[0]))
+        else:
+            headings.append(math.radians(_number(req, key, 0.0, -1e6, 1e6)))
+    start, goal = (*points[0], headings[0]), (*points[-1], headings[1])
+    plan = plan_route(start, goal, radius, via=points[1:-1], corners=corners)
+    doc = path_graph_to_dict(plan.graph)
+    _path(doc)  # the document round-trips: what the page loads next is valid
+    return {"graph": doc, "length": float(plan.length), "mode": plan.mode, "detail": plan.detail}
+
+
 # ------------------------------------------------------------------ render jobs
 
 
@@ -550,7 +626,7 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
                 title=app.title, version=app.version, summary=app.summary, routes=app.routes
             )
             comps = schema.setdefault("components", {}).setdefault("schemas", {})
-            for model in (GraphDoc, WalkRequest, RenderRequest):
+            for model in (GraphDoc, WalkRequest, RenderRequest, RouteRequest):
                 s = model.model_json_schema(ref_template="#/components/schemas/{model}")
                 comps.update(s.pop("$defs", {}))
                 comps[model.__name__] = s
@@ -769,6 +845,16 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
             msg = job.error if job.state == "failed" else f"the render is {job.state}"
             return _plain(409, f"render {job_id}: {msg}")
         return FileResponse(job.file, media_type="video/mp4", filename="walk.mp4")
+
+    @app.post(
+        "/api/route",
+        summary="Generate a path graph through points (start, waypoints, goal)",
+        response_model=RouteInfo,
+        responses=ERRORS,
+        openapi_extra=_body_doc(RouteRequest),
+    )
+    async def route_endpoint(request: Request) -> Any:
+        return await run_in_threadpool(route_doc, await read_json(request, max_body))
 
     @app.post(
         "/api/save",
