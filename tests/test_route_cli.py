@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import EXAMPLES
 from quadwalk.cli import main
 from quadwalk.path import build_path, load_path_graph
 
@@ -90,6 +91,21 @@ def test_route_around_obstacles(tmp_path, capsys) -> None:
     p = path.evaluate(s).position
     assert np.linalg.norm(p - [3, 0.2], axis=1).min() >= 0.8 + 0.2 - 1e-9
     assert path.total_length > 10.0
+
+
+def test_route_through_waypoints_around_obstacles(tmp_path, capsys) -> None:
+    out = tmp_path / "r.json"
+    obstacles = str(EXAMPLES / "obstacles.json")
+    argv = ["--start", "0,0,0", "--goal", "12,1,0", "--min-radius", "0.8", "--obstacles",
+            obstacles, "--via", "5,0.9", "--via", "9,4", "-o", str(out)]  # fmt: skip
+    code, printed, _ = run(capsys, "route", *argv)
+    assert code == 0 and "through 2 waypoints" in printed
+    path = build_path(load_path_graph(out))
+    _, dist = path.nearest([[5, 0.9], [9, 4]])
+    assert np.all(dist < 1e-7)
+    bad = ["--via", "3.2,0.3"]  # inside the first circle
+    code, _, err = run(capsys, "route", *argv[:8], *bad)
+    assert code == 2 and "--via #1 (3.2, 0.3) is inside obstacle 1" in err
 
 
 @pytest.mark.parametrize(

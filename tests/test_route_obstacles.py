@@ -161,3 +161,72 @@ def test_numbering_follows_the_file() -> None:
         [{"polygon": [[10, 10], [11, 10], [11, 11]]}, {"center": [0, 0], "radius": 1}]
     )
     assert obstacles.names == ["obstacle 2", "obstacle 1"]
+
+
+# ------------------------------------------------------------------ waypoints among obstacles
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_waypoints_among_obstacles_pass_each_point_clear_of_every_obstacle(seed: int) -> None:
+    from quadwalk.route.plan import plan_route, via_headings
+
+    rng = np.random.default_rng(100 + seed)
+    obstacles = random_scene(seed, 5)
+    start, goal = np.array([-5.0, -2.0, 0.3]), np.array([5.0, 2.0, -0.4])
+    # waypoints where no inflated obstacle is
+    centers, radii, _ = inflate(obstacles, MARGIN, RADIUS)
+    via = []
+    while len(via) < 2:
+        p = rng.uniform([-3.5, -2.5], [3.5, 2.5])
+        if np.all(np.linalg.norm(centers - p, axis=1) > radii + 0.05):
+            via.append(p)
+    try:
+        plan = plan_route(start, goal, RADIUS, via=via, obstacles=obstacles, margin=MARGIN)
+    except InputError as e:  # a waypoint walled in by its neighbours: said, not crashed
+        assert "no route" in str(e)
+        return
+    path = build_path(plan.graph)
+    assert path.total_length == pytest.approx(plan.length, abs=1e-9)  # the legs add up
+    assert clearance(path, centers, radii) > -1e-9
+    # through every waypoint, along the polyline's bisector there
+    s, dist = path.nearest(np.array(via))
+    assert np.all(dist < 1e-7), dist
+    ends = path.evaluate(np.array([0.0, path.total_length]))
+    np.testing.assert_allclose(ends.position, [start[:2], goal[:2]], atol=1e-9)
+    heading = path.evaluate(s).heading
+    want = via_headings(np.vstack([start[:2], via, goal[:2]]))
+    np.testing.assert_allclose(np.remainder(heading - want + np.pi, 2 * np.pi) - np.pi, 0,
+                               atol=1e-6)  # fmt: skip
+    # G1 everywhere, turning no tighter than the radius
+    np.testing.assert_allclose(path.end[:-1], path.start[1:], atol=1e-9)
+    dh = np.remainder(path.heading1[:-1] - path.heading0[1:] + np.pi, 2 * np.pi) - np.pi
+    np.testing.assert_allclose(dh, 0, atol=1e-9)
+    assert np.all(np.abs(path.curvature) <= 1 / RADIUS + 1e-12)
+    # each leg is the shortest route between its poses: the total is their sum
+    poses = [start, *[(*v, h) for v, h in zip(via, want, strict=True)], goal]
+    legs = [route_around_obstacles(a, b, RADIUS, obstacles, margin=MARGIN).length
+            for a, b in itertools.pairwise(poses)]  # fmt: skip
+    assert plan.length == pytest.approx(sum(legs), abs=1e-9)
+
+
+def test_a_waypoint_inside_an_obstacle_is_named() -> None:
+    from quadwalk.route.plan import plan_route
+
+    obstacles = obstacles_from_json([{"center": [3, 0], "radius": 1}])
+    with pytest.raises(InputError, match=r"--via #2 \(3.2, 0.1\) is inside obstacle 1"):
+        plan_route([0, 0, 0], [8, 0, 0], 0.5, via=[[1.5, 2.0], [3.2, 0.1]], obstacles=obstacles)
+    with pytest.raises(InputError, match=r"--via #1 is the same point as --start"):
+        plan_route([0, 0, 0], [8, 0, 0], 0.5, via=[[0, 0]], obstacles=obstacles)
+
+
+def test_turns_of_a_graph_chain_back_to_the_graph() -> None:
+    from quadwalk.route.chain import chain_to_graph, turns_of_graph
+    from quadwalk.route.plan import plan_route
+
+    plan = plan_route([0, 0, 0], [9, 1, 0.5], 0.7, via=[[3, 2], [6, -1]])
+    turns, a0, a1 = turns_of_graph(plan.graph)
+    again = chain_to_graph(turns, a0, a1)
+    p, q = build_path(plan.graph), build_path(again)
+    assert q.total_length == pytest.approx(p.total_length, abs=1e-9)
+    s = np.linspace(0, p.total_length, 500)
+    np.testing.assert_allclose(q.evaluate(s).position, p.evaluate(s).position, atol=1e-9)

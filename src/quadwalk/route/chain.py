@@ -132,3 +132,36 @@ def turns_match(a: Circle, b: Circle) -> bool:
 def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
     """Wrap radians to ``[-pi, pi)``."""
     return (np.asarray(a) + math.pi) % TWO_PI - math.pi
+
+
+def turns_of_graph(graph: PathGraph) -> tuple[list[Turn], float, float]:
+    """The chain of turns an open path graph walks, and its start and end angles.
+
+    The inverse of :func:`chain_to_graph` (up to merging): legs routed
+    separately become one route by concatenating their turns, when each leg
+    ends at the pose where the next begins.
+
+    Returns
+    -------
+    turns : list of Turn
+        One per circle, in travel order (zero sweeps included).
+    start_angle, end_angle : float
+        Radians ccw from +x on the first and the last circle.
+    """
+    from quadwalk.path.graph import build_path
+
+    if graph.closed:
+        raise ValueError("turns_of_graph takes an open path graph")
+    path = build_path(graph)
+    sweeps = np.zeros(len(graph.circles))
+    arcs = np.flatnonzero(path.is_arc)
+    sweeps[path.circle[arcs]] = np.abs(path.length[arcs] / path.radius[arcs])
+    turns = [
+        Turn(c.center, c.radius, c.sense, float(w))
+        for c, w in zip(graph.circles, sweeps, strict=True)
+    ]
+    first, last = graph.circles[0], graph.circles[-1]
+    p0, p1 = path.start[0], path.end[-1]
+    a0 = math.atan2(p0[1] - first.center[1], p0[0] - first.center[0])
+    a1 = math.atan2(p1[1] - last.center[1], p1[0] - last.center[0])
+    return turns, a0, a1

@@ -342,6 +342,7 @@ def route_around_obstacles(
     obstacles: Obstacles,
     *,
     margin: float = 0.0,
+    names: tuple[str, str] = ("start", "goal"),
 ) -> Route:
     """The shortest route of tangents and arcs from start pose to goal pose.
 
@@ -354,6 +355,9 @@ def route_around_obstacles(
     obstacles : Obstacles
     margin : float
         Dog half-width plus clearance, metres, >= 0.
+    names : (str, str)
+        What messages call the two poses (a leg between waypoints is not
+        from "start" to "goal").
 
     Returns
     -------
@@ -370,27 +374,34 @@ def route_around_obstacles(
         raise InputError(f"obstacle margin must be a finite number >= 0, got {margin}")
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
-    for name, pose in (("start", start), ("goal", goal)):
+    for name, pose in zip(names, (start, goal), strict=True):
         if not np.all(np.isfinite(pose)):
             raise InputError(f"{name}: pose must be finite numbers, got {list(pose)}")
     if math.dist(start[:2], goal[:2]) == 0 and start[2] == goal[2]:
-        raise InputError("start and goal are the same pose: nothing to route")
+        raise InputError(f"{names[0]} and {names[1]} are the same pose: nothing to route")
     centers, radii, source = inflate(obstacles, margin, radius)
-    names = obstacles.names
-    for name, pose in (("start", start), ("goal", goal)):
+    culprits = obstacles.names
+    for name, pose in zip(names, (start, goal), strict=True):
         d = np.linalg.norm(centers - pose[:2], axis=1)
         inside = np.flatnonzero(d < radii * (1 - CONTACT_RTOL))
         if inside.size:
             k = int(inside[np.argmin(d[inside] - radii[inside])])
             raise InputError(
-                f"{name} ({pose[0]:g}, {pose[1]:g}) is inside {names[source[k]]} "
+                f"{name} ({pose[0]:g}, {pose[1]:g}) is inside {culprits[source[k]]} "
                 f"(inflated by {margin:g} m to clearance radius {radii[k]:g} m)"
             )
         for j, P in enumerate(obstacles.polygons):
             if points_in_polygon(pose[:2], P):
-                culprit = names[len(obstacles.radii) + j]
+                culprit = culprits[len(obstacles.radii) + j]
                 raise InputError(f"{name} ({pose[0]:g}, {pose[1]:g}) is inside {culprit}")
-    graph, length = _search(start, goal, radius, centers, radii)
+    try:
+        graph, length = _search(start, goal, radius, centers, radii)
+    except InputError as e:
+        if names == ("start", "goal"):
+            raise
+        msg = str(e).replace("from the start", f"from {names[0]}")
+        msg = msg.replace("from start to goal", f"from {names[0]} to {names[1]}")
+        raise InputError(msg) from None
     return Route(graph, length, centers, radii)
 
 

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from quadwalk.errors import InputError
 from quadwalk.path.graph import PathGraph, build_path
+from quadwalk.route.chain import Turn, chain_to_graph, turns_of_graph
 from quadwalk.route.dubins import WORDS, dubins_path_graph, shortest_dubins
 from quadwalk.route.obstacles import Obstacles, route_around_obstacles
 from quadwalk.route.waypoints import corner_route, waypoint_route
@@ -111,8 +112,8 @@ def plan_route(
     V = np.asarray(via, float).reshape(-1, 2)
     if n_headings < 4:
         raise InputError(f"--headings must be at least 4, got {n_headings}")
-    if obstacles is not None and (len(V) or corners):
-        raise InputError("--obstacles cannot be combined with --via or --corners (yet)")
+    if obstacles is not None and corners:
+        raise InputError("--obstacles cannot be combined with --corners (yet)")
     if corners:
         h0 = start[2] if len(start) == 3 else None
         h1 = goal[2] if len(goal) == 3 else None
@@ -123,6 +124,8 @@ def plan_route(
     for name, pose in (("--start", start), ("--goal", goal)):
         if len(pose) != 3:
             raise InputError(f"{name}: a heading is needed (x,y,heading_deg) unless --corners")
+    if obstacles is not None and len(V):
+        return _via_around_obstacles(start, goal, radius, V, obstacles, margin)
     if obstacles is not None:
         r = route_around_obstacles(start, goal, radius, obstacles, margin=margin)
         n = len(r.graph.circles) - 2
@@ -145,3 +148,67 @@ def plan_route(
     word = WORDS[int(sol.word)]
     segs = ", ".join(f"{v:.3f}" for v in sol.segments)
     return RoutePlan(graph, float(sol.length), "dubins", f"Dubins {word} ({segs} m)", V)
+
+
+def via_headings(points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Headings at the inner points of a polyline: along the bisector of its legs.
+
+    Parameters
+    ----------
+    points : array, shape (m + 2, 2)
+        Start, m waypoints, goal; metres.
+
+    Returns
+    -------
+    headings : array, shape (m,)
+        Radians; where the polyline turns back on itself, along the incoming leg.
+    """
+    d = np.diff(points, axis=0)
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    b = d[:-1] + d[1:]
+    back = np.linalg.norm(b, axis=1) < 1e-9
+    b[back] = d[:-1][back]
+    return np.arctan2(b[:, 1], b[:, 0])
+
+
+def _via_around_obstacles(
+    start: Sequence[float],
+    goal: Sequence[float],
+    radius: float,
+    V: NDArray[np.float64],
+    obstacles: Obstacles,
+    margin: float,
+) -> RoutePlan:
+    """Legs around the obstacles from pose to pose, through each waypoint in turn.
+
+    The heading at a waypoint is fixed along the bisector of the polyline
+    (not optimised as without obstacles): each leg is then the shortest route
+    among the obstacles between two poses, and the legs join on one circle or
+    on two circles touching at the waypoint.
+    """
+    pts = np.vstack([start[:2], V, goal[:2]])
+    names = ["--start", *[f"--via #{i}" for i in range(1, len(V) + 1)], "--goal"]
+    same = np.flatnonzero(np.linalg.norm(np.diff(pts, axis=0), axis=1) == 0)
+    if same.size:
+        k = int(same[0])
+        raise InputError(f"{names[k + 1]} is the same point as {names[k]}: nothing to route")
+    h = via_headings(pts)
+    poses = [tuple(start), *[(x, y, a) for (x, y), a in zip(V, h, strict=True)], tuple(goal)]
+    turns: list[Turn] = []
+    length = 0.0
+    a_start = a_end = 0.0
+    centers = radii = None
+    for k in range(len(poses) - 1):
+        leg = route_around_obstacles(
+            poses[k], poses[k + 1], radius, obstacles, margin=margin, names=(names[k], names[k + 1])
+        )
+        t, a0, a_end = turns_of_graph(leg.graph)
+        if k == 0:
+            a_start = a0
+        turns.extend(t)
+        length += leg.length
+        centers, radii = leg.centers, leg.radii
+    graph = chain_to_graph(turns, a_start, a_end)
+    hd = ", ".join(f"{math.degrees(a) % 360:.2f}" for a in h)
+    detail = f"around {len(radii)} inflated circles, through {len(V)} waypoints (headings {hd} deg)"
+    return RoutePlan(graph, length, "obstacles", detail, V, (centers, radii))
