@@ -290,6 +290,14 @@ def test_default_bind_host_is_localhost() -> None:
         srv.socket.close()
 
 
+def test_every_interface_shows_a_loopback_url() -> None:
+    srv = make_server(host="0.0.0.0", port=0)
+    try:
+        assert srv.everywhere and srv.url == f"http://127.0.0.1:{srv.port}/"
+    finally:
+        srv.socket.close()
+
+
 def test_port_in_use_is_a_one_line_error() -> None:
     srv = make_server(port=0)
     try:

@@ -330,8 +330,10 @@ def cmd_edit(args: argparse.Namespace) -> int:
     from quadwalk.edit.server import make_server
 
     server = make_server(args.file, host=args.host, port=args.port)
+    where = " (listening on every interface)" if server.everywhere else ""
     print(
-        f"quadwalk editor on {server.url} (Ctrl-C stops it; API docs {server.url}docs)", flush=True
+        f"quadwalk editor on {server.url}{where} (Ctrl-C stops it; API docs {server.url}docs)",
+        flush=True,
     )
     server.serve_forever()
     return 0

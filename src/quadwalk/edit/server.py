@@ -914,9 +914,17 @@ class EditorServer:
 
     @property
     def url(self) -> str:
+        """Where a browser on this machine finds the editor."""
         host = self.host
+        if host in ("0.0.0.0", "::"):  # every interface: loopback among them
+            host = "127.0.0.1" if host == "0.0.0.0" else "::1"
         shown = f"[{host}]" if ":" in host else host
         return f"http://{shown}:{self.port}/"
+
+    @property
+    def everywhere(self) -> bool:
+        """Whether the server listens on every interface (``--host 0.0.0.0`` or ``::``)."""
+        return self.host in ("0.0.0.0", "::")
 
     def serve_forever(self) -> None:
         try:
