@@ -4,6 +4,7 @@
 //   POST /api/walk   -> GLB of the walk (+ metrics in the X-Quadwalk-Check header)
 //   POST /api/bvh    -> the same walk as BVH text
 //   POST /api/render -> a render job to poll, then its MP4
+//   POST /api/route  -> a path graph through the points clicked in route mode
 // Every error answer is {"error", "field", "circles", "tangents", "segments"}: the
 // circles (1-based) and tangents (0-based) it names are drawn in red.
 // window.quadwalkEditor exposes the state for tests and the curious.
@@ -43,6 +44,23 @@ const editor = (window.quadwalkEditor = {
   scene: { loads: 0 },
   dog: null, // [x, y] of the dog on the ground (our frame), updated every frame
   edits: 0,
+});
+// Route mode: points P1 (start), waypoints..., Pn (goal) clicked on the ground; the server
+// makes a path graph through them (POST /api/route), previewed here, loaded by "Make path".
+const route = (editor.route = {
+  on: false, // in route mode: clicks on the ground add points, the graph is drawn faintly
+  points: [], // [x, y] metres, rounded like circle centres
+  minRadius: 1.0,
+  corners: false, // keep the polyline and round its corners (else: the shortest route)
+  selected: null, // index of the clicked point: Del removes it (else the last one)
+  preview: null, // the /api/route answer for the points as they are, plus its /api/path as `path`
+  stale: false, // the preview drawn is of earlier points (a newer one is coming)
+  result: null, // the /api/route answer "Make path" loaded last
+  error: null, // the message of the last failed route request, null once one succeeds
+  problem: null, // what that error names: {field, circles, tangents, segments}
+  bad: [], // indices of the points it names (drawn red)
+  busy: false, // a route request is in flight
+  making: false, // ... and it is "Make path"
 });
 
 // ---------------------------------------------------------------- API
@@ -352,6 +370,7 @@ function status(msg, kind = "ok") {
 function renderStatus() {
   const d = state.doc;
   if (!d) return;
+  if (route.on) return renderRouteStatus();
   if (editor.pathError) status(editor.pathError, "error");
   else if (editor.walkError) status(editor.walkError, "error");
   else if (!$("loading").hidden) status("walking the dog…", "busy");
@@ -412,6 +431,9 @@ function fitView() {
     x0 = Math.min(x0, c.center[0] - c.radius); x1 = Math.max(x1, c.center[0] + c.radius);
     y0 = Math.min(y0, c.center[1] - c.radius); y1 = Math.max(y1, c.center[1] + c.radius);
   }
+  for (const [x, y] of route.on ? route.points : []) {
+    x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y);
+  }
   const pad = 1.6, top = $("legend").offsetHeight + 14; // metres of margin; pixels kept for the legend
   view.scale = Math.min(view.w / (x1 - x0 + 2 * pad), (view.h - top) / (y1 - y0 + 2 * pad));
   view.ox = view.w / 2 - ((x0 + x1) / 2) * view.scale;
@@ -449,8 +471,9 @@ function render() {
   const d = state.doc;
   if (!d) return;
   svg.replaceChildren();
+  svg.classList.toggle("routing", route.on); // the graph faint under the route
   // grid
-  const g0 = el("g", {}, svg);
+  const g0 = el("g", { class: "grid" }, svg);
   const [wx0, wy1] = toWorld(0, 0), [wx1, wy0] = toWorld(view.w, view.h);
   const step = view.scale < 6 ? 5 : 1;
   for (let x = Math.ceil(wx0 / step) * step; x <= wx1; x += step) {
@@ -538,6 +561,7 @@ function render() {
   el("line", { x1: bx, x2: bx + bar * view.scale, y1: by, y2: by, class: "scalebar" }, svg);
   const st = el("text", { x: bx + (bar * view.scale) / 2 - 8, y: by - 5, class: "scaletext" }, svg);
   st.textContent = `${bar} m`;
+  if (route.on) renderRoute();
 }
 
 function renderProblem(prob, segAnchor) {
@@ -610,6 +634,14 @@ svg.addEventListener("pointerdown", (ev) => {
   if (!state.doc || ev.button > 0) return;
   svg.focus();
   const [sx, sy] = local(ev);
+  if (route.on) {
+    // a route point is dragged; the ground pans, or (a click) gets a new point
+    const i = hitPoint(sx, sy);
+    if (i !== null) drag = { mode: "point", i, sx, sy, moved: false, p0: [...route.points[i]] };
+    else drag = { mode: "pan", sx, sy, ox: view.ox, oy: view.oy, moved: false };
+    svg.setPointerCapture(ev.pointerId);
+    return;
+  }
   const tangent = ev.target.getAttribute && ev.target.getAttribute("data-tangent");
   const hit = hitCircle(sx, sy), end = hitEnd(sx, sy);
   if (end) {
@@ -647,6 +679,10 @@ svg.addEventListener("pointermove", (ev) => {
   const [sx, sy] = local(ev);
   const [wx, wy] = toWorld(sx, sy);
   $("cursor").textContent = `x ${wx.toFixed(2)}  y ${wy.toFixed(2)} m`;
+  if (!drag && route.on) {
+    svg.style.cursor = hitPoint(sx, sy) !== null ? "grab" : "crosshair";
+    return;
+  }
   if (!drag) {
     const hit = hitCircle(sx, sy);
     const h = hit ? hit.i : null;
@@ -657,7 +693,12 @@ svg.addEventListener("pointermove", (ev) => {
   if (Math.hypot(sx - drag.sx, sy - drag.sy) > 3) drag.moved = true;
   if (!drag.moved) return;
   const c = drag.i !== undefined ? state.doc.circles[drag.i] : null;
-  if (drag.mode === "angle") {
+  if (drag.mode === "point") {
+    const [x0, y0] = toWorld(drag.sx, drag.sy);
+    route.points[drag.i] = [round(drag.p0[0] + wx - x0), round(drag.p0[1] + wy - y0)];
+    route.selected = drag.i;
+    routeEdited();
+  } else if (drag.mode === "angle") {
     const d = state.doc, k = drag.end === "start" ? 0 : d.circles.length - 1, [cx, cy] = d.circles[k].center;
     setEndAngle(drag.end, Math.round((Math.atan2(wy - cy, wx - cx) * 180) / Math.PI)); // whole degrees, (-180, 180]
   } else if (drag.mode === "move") {
@@ -681,7 +722,9 @@ svg.addEventListener("pointerup", (ev) => {
   const [sx, sy] = local(ev);
   const dr = drag;
   drag = null;
-  if (dr.moved) { if (dr.mode !== "pan") record(); return; }
+  if (dr.moved) { if (dr.mode !== "pan" && dr.mode !== "point") record(); return; }
+  if (dr.mode === "point") { route.selected = dr.i; render(); return; }
+  if (route.on && dr.mode === "pan") { addPoint(...toWorld(sx, sy)); return; }
   if (dr.mode === "move" || dr.mode === "radius") { state.selected = dr.i; render(); renderPanel(); }
   else if (dr.mode === "tangent") toggleTangent(dr.k);
   else if (dr.mode === "pan") {
@@ -706,10 +749,17 @@ svg.addEventListener("wheel", (ev) => {
 }, { passive: false });
 
 window.addEventListener("keydown", (ev) => {
+  if (route.on && ev.key === "Escape") { ev.preventDefault(); setRouteMode(false); return; } // from any control
   if (ev.target instanceof HTMLInputElement || ev.target instanceof HTMLSelectElement) return;
-  if ((ev.key === "Delete" || ev.key === "Backspace") && state.selected !== null) { ev.preventDefault(); deleteCircle(state.selected); }
-  if ((ev.key === "[" || ev.key === "]") && state.selected !== null) { ev.preventDefault(); moveCircle(state.selected, ev.key === "[" ? -1 : +1); }
-  if (ev.key === "Escape") { state.selected = null; render(); renderPanel(); }
+  const plain = !ev.ctrlKey && !ev.metaKey && !ev.altKey;
+  if (plain && ev.key.toLowerCase() === "r") { ev.preventDefault(); setRouteMode(!route.on); return; }
+  if (route.on) {
+    if (ev.key === "Delete" || ev.key === "Backspace") { ev.preventDefault(); removePoint(route.selected ?? route.points.length - 1); }
+  } else {
+    if ((ev.key === "Delete" || ev.key === "Backspace") && state.selected !== null) { ev.preventDefault(); deleteCircle(state.selected); }
+    if ((ev.key === "[" || ev.key === "]") && state.selected !== null) { ev.preventDefault(); moveCircle(state.selected, ev.key === "[" ? -1 : +1); }
+    if (ev.key === "Escape") { state.selected = null; render(); renderPanel(); }
+  }
   if ((ev.ctrlKey || ev.metaKey) && ev.key.toLowerCase() === "z") { ev.preventDefault(); stepHistory(!ev.shiftKey); }
   if ((ev.ctrlKey || ev.metaKey) && ev.key.toLowerCase() === "y") { ev.preventDefault(); stepHistory(false); }
 });
@@ -779,6 +829,7 @@ function renderPanel() {
     b.addEventListener("click", () => toggleTangent(k));
     box2.appendChild(b);
   });
+  renderRoutePanel();
 }
 
 $("closed").addEventListener("change", (e) => setClosed(e.target.checked));
@@ -840,6 +891,196 @@ $("file-input").addEventListener("change", async (e) => {
   try { setDoc(JSON.parse(await f.text())); $("example").value = ""; } catch (err) { status(`${f.name}: ${err.message}`, "error"); }
   e.target.value = "";
 });
+// ---------------------------------------------------------------- route mode
+// Points clicked on the ground, start to goal; the server routes a path graph through
+// them. Every edit of the points asks for a preview (debounced, stale answers aborted);
+// "Make path" loads the answer with setDoc, one undo step like any other edit.
+let routeSeq = 0, routeTimer = null, routeAbort = null;
+
+function setRouteMode(on) {
+  if (!state.doc || on === route.on) return;
+  cancelRoute();
+  route.on = on;
+  route.selected = null;
+  state.selected = null; hoverCircle = null;
+  $("legend-edit").hidden = on;
+  $("legend-route").hidden = !on;
+  $("route-box").hidden = !on;
+  $("graph-box").classList.toggle("routing", on);
+  $("route-toggle").setAttribute("aria-pressed", String(on));
+  if (on && route.points.length >= 2) routeEdited(); // preview the points kept from last time
+  render(); renderPanel(); renderStatus();
+}
+
+function hitPoint(sx, sy) {
+  // index of the route point under the pointer (the topmost: the latest), or null
+  for (let i = route.points.length - 1; i >= 0; i--) {
+    const [px, py] = toScreen(...route.points[i]);
+    if (Math.hypot(sx - px, sy - py) < 9) return i;
+  }
+  return null;
+}
+
+function addPoint(x, y) {
+  route.points.push([round(x), round(y)]);
+  route.selected = null;
+  routeEdited();
+}
+
+function removePoint(i) {
+  if (i === null || i < 0 || i >= route.points.length) return;
+  route.points.splice(i, 1);
+  route.selected = null;
+  routeEdited();
+}
+
+function cancelRoute() {
+  // forget the route request in flight or pending: its answer is for other points
+  clearTimeout(routeTimer); routeTimer = null;
+  if (routeAbort) { routeAbort.abort(); routeAbort = null; }
+  routeSeq++;
+  route.busy = route.making = false;
+}
+
+function routeEdited() {
+  cancelRoute();
+  route.error = null; route.problem = null; route.bad = [];
+  if (route.points.length >= 2) {
+    route.stale = !!route.preview;
+    routeTimer = setTimeout(previewRoute, WALK_DEBOUNCE_MS);
+  } else {
+    route.preview = null; route.stale = false;
+  }
+  render(); renderPanel(); renderStatus();
+}
+
+const routeBody = () => ({ points: route.points, min_radius: route.minRadius, corners: route.corners });
+
+async function previewRoute() {
+  routeTimer = null;
+  const seq = ++routeSeq, ctl = (routeAbort = new AbortController());
+  route.busy = true;
+  renderStatus();
+  try {
+    const res = await api("/api/route", routeBody(), { signal: ctl.signal });
+    const path = await api("/api/path", res.graph, { signal: ctl.signal }); // the segments to draw
+    if (seq !== routeSeq) return;
+    route.preview = { ...res, path };
+  } catch (e) {
+    if (e.name === "AbortError" || seq !== routeSeq) return;
+    route.preview = null;
+    routeFailed(e);
+  } finally {
+    if (seq === routeSeq) { route.busy = false; route.stale = false; routeAbort = null; render(); renderPanel(); renderStatus(); }
+  }
+}
+
+function routeFailed(e) {
+  route.error = e.message;
+  route.problem = e.problem || null;
+  // the point the error's field names; the corner messages name waypoints "via k" (points[k])
+  const bad = new Set(), m = route.problem && route.problem.field && /^points\[(\d+)\]$/.exec(route.problem.field);
+  if (m) bad.add(+m[1]);
+  for (const v of e.message.matchAll(/\bvia (\d+)\b/g)) bad.add(+v[1]);
+  route.bad = [...bad].filter((i) => i < route.points.length);
+}
+
+async function makePath() {
+  if (route.points.length < 2 || route.making) return;
+  cancelRoute();
+  const seq = routeSeq;
+  route.busy = route.making = true;
+  route.error = null; route.problem = null; route.bad = [];
+  renderPanel(); renderStatus();
+  try {
+    const res = await api("/api/route", routeBody());
+    if (seq !== routeSeq) return; // the points changed or route mode was left meanwhile
+    route.result = res;
+    route.busy = route.making = false;
+    setRouteMode(false);
+    $("example").value = "";
+    setDoc(res.graph); // recorded: one Ctrl+Z brings the previous graph back
+    const detail = res.detail.length > 70 ? `${res.detail.slice(0, 69)}…` : res.detail;
+    job(`made a ${res.mode} path, ${res.length.toFixed(2)} m: ${detail}`, "ok");
+    $("status-job").title = `${res.mode}: ${res.detail}`;
+  } catch (e) {
+    if (seq !== routeSeq) return;
+    routeFailed(e);
+  } finally {
+    if (seq === routeSeq) { route.busy = route.making = false; render(); renderPanel(); renderStatus(); }
+  }
+}
+
+function renderRoute() {
+  // the preview path (thin), the polyline of the points (dashed) and the numbered points
+  const g = el("g", { class: "route-layer" }, svg), pv = route.preview, stale = route.stale ? " stale" : "";
+  if (pv && pv.path) {
+    for (const c of pv.graph.circles) {
+      const [cx, cy] = toScreen(...c.center);
+      el("circle", { cx, cy, r: Math.max(1, c.radius * view.scale), class: "rcircle" }, g);
+    }
+    for (const seg of pv.path.segments) {
+      const pts = seg.kind === "arc" ? arcPoints(seg) : [seg.start, seg.end];
+      el("polyline", { points: pointsAttr(pts), class: "rpath" + stale, "data-label": seg.label }, g);
+      if (seg.length * view.scale > 40) {
+        const mid = seg.kind === "arc" ? pts[Math.floor(pts.length / 2)] : [(seg.start[0] + seg.end[0]) / 2, (seg.start[1] + seg.end[1]) / 2];
+        const heading = seg.kind === "arc" ? (seg.start_heading + seg.end_heading) / 2 : seg.start_heading;
+        arrowAt(g, mid[0], mid[1], heading, "rarrow" + stale);
+      }
+    }
+  }
+  if (route.points.length > 1) el("polyline", { points: pointsAttr(route.points), class: "rpoly" }, g);
+  const scr = route.points.map(([x, y]) => toScreen(x, y));
+  route.points.forEach(([x, y], i) => {
+    const [sx, sy] = scr[i], bad = route.bad.includes(i);
+    const k = bad ? " bad" : i === route.selected ? " sel" : "";
+    const dot = el("circle", { cx: sx, cy: sy, r: 6, class: "rpt" + k, "data-point": i }, g);
+    el("title", {}, dot).textContent = `P${i + 1} (${x}, ${y})` + (bad ? `: ${route.error}` : "");
+    // the label outside the corner: away from the legs to the neighbours (up-right if none)
+    let dx = 0, dy = 0;
+    for (const j of [i - 1, i + 1]) {
+      if (j < 0 || j >= scr.length) continue;
+      const ux = scr[j][0] - sx, uy = scr[j][1] - sy, L = Math.hypot(ux, uy);
+      if (L > 1e-6) { dx -= ux / L; dy -= uy / L; }
+    }
+    const L = Math.hypot(dx, dy);
+    if (L < 0.3) { dx = 0.7; dy = -0.7; } else { dx /= L; dy /= L; } // a straight pass: above-right
+    const t = el("text", { x: (sx + dx * 15).toFixed(1), y: (sy + dy * 15).toFixed(1), class: "rlab" + k, "data-point": i }, g);
+    t.textContent = `P${i + 1}`;
+  });
+}
+
+function renderRouteStatus() {
+  const n = route.points.length, pv = route.preview;
+  if (route.error) status(route.error, "error");
+  else if (n < 2) status(n ? "route: click the goal (and any waypoints before it)" : "route: click the ground where the walk starts", "busy");
+  else if (route.busy || routeTimer !== null) status(route.making ? "making the path…" : "routing…", "busy");
+  else if (pv) status(`preview: ${pv.mode} path, ${pv.length.toFixed(2)} m (${pv.detail}) — Make path loads it`, "ok");
+  const bits = [`${n} route point${n === 1 ? "" : "s"}`, `min radius ${Number.isFinite(route.minRadius) ? route.minRadius : "?"} m`, route.corners ? "round corners" : "shortest route"];
+  $("status-info").textContent = bits.join(" · ");
+}
+
+function renderRoutePanel() {
+  const n = route.points.length;
+  $("route-count").textContent = n ? `${n} point${n === 1 ? "" : "s"}` : "no points";
+  $("route-make").disabled = n < 2 || route.making;
+  $("route-clear").disabled = !n;
+  const field = route.error && route.problem ? route.problem.field : null;
+  for (const [id, key] of [["route-radius", "min_radius"], ["route-corners", "corners"]]) {
+    $(id).classList.toggle("bad", field === key);
+    $(id).title = field === key ? route.error : "";
+  }
+}
+
+$("route-toggle").addEventListener("click", () => setRouteMode(!route.on));
+$("route-make").addEventListener("click", makePath);
+$("route-clear").addEventListener("click", () => { route.points = []; route.selected = null; routeEdited(); });
+$("route-radius").addEventListener("input", (e) => {
+  route.minRadius = parseFloat(e.target.value); // not a number: sent as null, the server says why
+  routeEdited();
+});
+$("route-corners").addEventListener("change", (e) => { route.corners = e.target.checked; routeEdited(); });
+
 // ---------------------------------------------------------------- downloads
 async function postForBlob(url, body) {
   const res = await fetch(url, { method: "POST", body: JSON.stringify(body), headers: { "Content-Type": "application/json" } });
@@ -1200,7 +1441,7 @@ window.addEventListener("keydown", (ev) => {
 
 // ---------------------------------------------------------------- for tests and scripts
 editor.toScreen = (x, y) => toScreen(x, y); // world metres -> pixels in the SVG
-editor.busy = () => pathBusy || !$("loading").hidden || walkTimer !== null;
+editor.busy = () => pathBusy || !$("loading").hidden || walkTimer !== null || routeTimer !== null || route.busy;
 editor.seek = (t) => seek(t);
 editor.time = () => (action ? action.time : null); // seconds into the clip on screen
 editor.playing = () => !!action && !action.paused;
