@@ -11,6 +11,8 @@ import os
 import re
 import shutil
 import tempfile
+import urllib.error
+import urllib.request
 from collections.abc import Iterator
 from pathlib import Path as FilePath
 from typing import Any
@@ -502,6 +504,186 @@ def test_start_and_end_angles_of_an_open_path(page: Any) -> None:
     assert editor(page, "'start_angle' in e.state.doc") is False
     assert editor(page, "e.path.segments[0].kind") == "line"  # starts where L2 leaves C1
     assert editor(page, "e.pathError") is None
+
+
+def post_json(url: str, body: dict[str, Any]) -> tuple[int, dict[str, Any]]:
+    """POST ``body`` to the server directly (not through the page): status and JSON answer."""
+    req = urllib.request.Request(
+        url, json.dumps(body).encode(), {"Content-Type": "application/json"}, method="POST"
+    )
+    try:
+        with urllib.request.urlopen(req, timeout=60) as resp:
+            return resp.status, json.loads(resp.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read())
+
+
+def path_samples(segments: list[dict[str, Any]], step: float = 0.01) -> np.ndarray:
+    """Points every ~``step`` metres along the segments of an /api/path answer."""
+    out = []
+    for seg in segments:
+        n = max(2, int(np.ceil(seg["length"] / step)) + 1)
+        f = np.linspace(0.0, 1.0, n)[:, None]
+        if seg["kind"] == "line":
+            out.append(np.add(seg["start"], f * np.subtract(seg["end"], seg["start"])))
+        else:
+            c = np.asarray(seg["center"])
+            a0 = np.arctan2(seg["start"][1] - c[1], seg["start"][0] - c[0])
+            a = a0 + f[:, 0] * seg["sweep"]
+            out.append(c + seg["radius"] * np.column_stack([np.cos(a), np.sin(a)]))
+    return np.concatenate(out)
+
+
+def route_points(page: Any) -> list[list[float]]:
+    return editor(page, "e.route.points")
+
+
+def test_route_mode_makes_a_path_through_clicked_points(page: Any, server: str) -> None:
+    page.locator("#example").select_option("fig2")
+    settle(page)
+    before, past = editor(page, "e.state.doc"), editor(page, "e.history().past")
+    loads = editor(page, "e.scene.loads")
+    page.locator("#editor").focus()
+    page.keyboard.press("r")
+    assert editor(page, "e.route.on") and editor(page, "e.route.points") == []
+    assert page.locator("#legend-route").is_visible()
+    assert not page.locator("#legend-edit").is_visible()
+    assert page.locator("#route-box").is_visible() and not page.locator("#tangents").is_visible()
+    assert page.locator("#route-make").is_disabled()
+    clicked = [(-8.0, -3.0), (-1.0, 3.5), (6.0, -1.5)]
+    for k, (x, y) in enumerate(clicked):
+        click_world(page, x, y)
+        if k == 0:
+            assert page.locator("#route-make").is_disabled()  # one point: nothing to route
+    settle(page)
+    pts = route_points(page)
+    assert np.allclose(pts, clicked, atol=0.01)  # clicks land on the cm the page rounds to
+    assert editor(page, "e.state.doc") == before  # clicks in route mode add no circle
+    # the graph stays drawn (faintly) under the points, their polyline and the preview
+    assert page.locator("#editor polyline.path").count() == 16
+    assert page.locator("#editor text.rlab").all_text_contents() == ["P1", "P2", "P3"]
+    assert page.locator("#editor polyline.rpoly").count() == 1
+    preview = editor(page, "e.route.preview")
+    assert preview["mode"] == "waypoints" and editor(page, "e.route.error") is None
+    assert page.locator("#editor polyline.rpath").count() == len(preview["path"]["segments"]) > 0
+    assert "preview: waypoints path" in page.locator("#status-msg").text_content()
+    assert not page.locator("#route-make").is_disabled()
+    page.locator("#route-make").click()
+    settle(page)
+    # the document is the server's route through the points, loaded as one edit
+    status, direct = post_json(f"{server}api/route", {"points": pts, "min_radius": 1.0})
+    assert status == 200 and editor(page, "e.route.result") == direct
+    doc = editor(page, "e.state.doc")
+    assert path_graph_from_dict(doc) == path_graph_from_dict(direct["graph"])
+    assert not editor(page, "e.route.on") and page.locator("#legend-edit").is_visible()
+    assert editor(page, "e.pathError") is None and editor(page, "e.walkError") is None
+    segs = editor(page, "e.path.segments")
+    assert segs[0]["start"] == pytest.approx(pts[0], abs=1e-6)
+    assert segs[-1]["end"] == pytest.approx(pts[-1], abs=1e-6)
+    assert np.hypot(*(path_samples(segs) - pts[1]).T).min() < 0.02  # through the waypoint
+    assert editor(page, "e.path.length") == pytest.approx(direct["length"], rel=1e-6)
+    job = page.locator("#status-job").text_content()
+    assert "made a waypoints path" in job and f"{direct['length']:.2f} m" in job
+    assert editor(page, "e.scene.loads") > loads  # the dog walks the new path
+    assert editor(page, "e.check.length") == pytest.approx(direct["length"], rel=1e-6)
+    assert editor(page, "e.history().past") == past + 1
+    page.locator("#editor").focus()
+    page.keyboard.press("Control+Z")
+    settle(page)
+    assert editor(page, "e.state.doc") == before
+    assert page.locator("#editor text.cnum").count() == len(before["circles"])
+
+
+def test_route_points_move_and_delete_and_corners(page: Any) -> None:
+    page.locator("#route-toggle").click()
+    assert editor(page, "e.route.on")
+    assert page.locator("#route-toggle").get_attribute("aria-pressed") == "true"
+    pts = route_points(page)
+    assert len(pts) == 3  # the points of the last route are kept
+    settle(page)
+    length = editor(page, "e.route.preview.length")
+    # drag P2 one metre up: the point moves, the preview follows
+    drag_world(page, pts[1], [pts[1][0], pts[1][1] + 1.0])
+    settle(page)
+    moved = route_points(page)
+    assert moved[1] == pytest.approx([pts[1][0], pts[1][1] + 1.0], abs=0.011)
+    assert moved[0] == pts[0] and moved[2] == pts[2]
+    assert editor(page, "e.route.preview.length") != pytest.approx(length)
+    # round corners: the polyline kept, one arc per waypoint
+    page.locator("#route-corners").check()
+    settle(page)
+    preview = editor(page, "e.route.preview")
+    assert preview["mode"] == "corners"
+    kinds = [s["kind"] for s in preview["path"]["segments"] if s["length"] > 1e-9]
+    assert kinds == ["line", "arc", "line"]
+    # Del removes the clicked point, Backspace the last one
+    click_world(page, *moved[1])
+    assert editor(page, "e.route.selected") == 1
+    page.keyboard.press("Delete")
+    settle(page)
+    assert route_points(page) == [moved[0], moved[2]]
+    assert page.locator("#editor text.rlab").all_text_contents() == ["P1", "P2"]
+    segs = editor(page, "e.route.preview.path.segments")
+    assert [s["kind"] for s in segs if s["length"] > 1e-9] == ["line"]  # no corner left
+    page.keyboard.press("Backspace")
+    settle(page)
+    assert route_points(page) == [moved[0]] and editor(page, "e.route.preview") is None
+    assert page.locator("#route-make").is_disabled()
+    page.locator("#route-corners").uncheck()
+    page.keyboard.press("Escape")
+    assert not editor(page, "e.route.on") and not page.locator("#route-box").is_visible()
+
+
+def test_route_errors_show_the_servers_message(page: Any, server: str) -> None:
+    doc = editor(page, "e.state.doc")
+    page.locator("#editor").focus()
+    page.keyboard.press("R")
+    page.locator("#route-clear").click()
+    for x, y in [(-6.0, 0.0), (0.0, 2.0), (5.0, 0.0)]:
+        click_world(page, x, y)
+    settle(page)
+    pts = route_points(page)
+    assert editor(page, "e.route.error") is None
+    msg = page.locator("#status-msg")
+    # min radius 0: the server's message in the status line, the input marked
+    page.locator("#route-radius").fill("0")
+    settle(page)
+    status, direct = post_json(f"{server}api/route", {"points": pts, "min_radius": 0})
+    assert status == 400 and direct["field"] == "min_radius"
+    assert msg.text_content() == direct["error"] and "error" in msg.get_attribute("class")
+    assert "bad" in page.locator("#route-radius").get_attribute("class")
+    assert editor(page, "e.route.preview") is None
+    assert page.locator("#editor polyline.rpath").count() == 0
+    page.locator("#route-make").click()
+    settle(page)
+    assert msg.text_content() == direct["error"] and editor(page, "e.route.on")
+    assert editor(page, "e.state.doc") == doc  # nothing loaded
+    page.locator("#route-radius").fill("1")
+    settle(page)
+    assert editor(page, "e.route.error") is None and "ok" in msg.get_attribute("class")
+    assert "bad" not in page.locator("#route-radius").get_attribute("class")
+    # P3 dragged onto P2: the server names points[2], drawn red
+    drag_world(page, pts[2], pts[1])
+    settle(page)
+    assert route_points(page)[2] == pts[1]
+    assert editor(page, "e.route.problem.field") == "points[2]"
+    assert msg.text_content() == "points[2] repeats points[1]: nothing to route between them"
+    assert page.eval_on_selector_all(
+        "#editor circle.rpt.bad", "els => els.map(e => +e.dataset.point)"
+    ) == [2]
+    page.locator("#route-make").click()
+    settle(page)
+    assert editor(page, "e.route.on") and editor(page, "e.state.doc") == doc
+    assert "points[2] repeats" in msg.text_content()
+    # the page still works: move it away and the route is fine again
+    drag_world(page, pts[1], [5.0, 0.0])
+    settle(page)
+    assert editor(page, "e.route.error") is None and editor(page, "e.route.bad") == []
+    assert page.locator("#editor circle.rpt.bad").count() == 0
+    page.keyboard.press("Escape")
+    settle(page)
+    assert not editor(page, "e.route.on") and editor(page, "e.pathError") is None
+    assert "ok" in msg.get_attribute("class")
 
 
 def test_screenshot(page: Any, tmp_path: FilePath) -> None:
