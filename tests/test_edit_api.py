@@ -720,3 +720,15 @@ def test_no_500_from_any_route_body(client: TestClient, body) -> None:
         path_graph_from_dict(r.json()["graph"])
     else:
         error_of(r)
+
+
+def test_route_corner_errors_name_the_point_in_the_apis_words(client: TestClient) -> None:
+    r = client.post("/api/route", json={"points": [[0, 0], [0.5, 0], [0.5, 3]], "corners": True,
+                                        "min_radius": 2.0})  # fmt: skip
+    msg = error_of(r)
+    assert "points[1]" in msg and "via" not in msg and "--" not in msg
+    assert r.json()["field"] == "points[1]"
+    r = client.post("/api/route", json={"points": [[0, 0], [4, 0], [4, 0.3], [8, 0.3]],
+                                        "corners": True, "min_radius": 1.0})  # fmt: skip
+    msg = error_of(r)
+    assert "points[1] and points[2]" in msg and "lower min_radius" in msg, msg

@@ -144,7 +144,7 @@ class RouteRequest(BaseModel):
     points: list[tuple[float, float]] = Field(
         min_length=2, max_length=50, description="start, waypoints..., goal; metres"
     )
-    min_radius: float = Field(1.0, gt=0, le=100, description="smallest turning radius, metres")
+    min_radius: float = Field(1.0, ge=1e-3, le=100, description="smallest turning radius, metres")
     corners: bool = Field(
         False, description="keep the polyline and round its corners, instead of the shortest route"
     )
@@ -253,6 +253,8 @@ def error_body(message: str, n_circles: int | None = None, closed: bool = False)
         field_name = m[1]
     elif m := re.match(r"^(?:unknown|missing) field '(\w+)'", message):
         field_name = m[1]
+    elif m := re.search(r"\bpoints\[(\d+)\]", message):
+        field_name = f"points[{m[1]}]"
     if "tangent" in message and len(circles) == 2 and not segments:
         a, b = sorted(circles)
         if b == a + 1:
@@ -471,7 +473,12 @@ def route_doc(req: Any) -> dict[str, Any]:
         else:
             headings.append(math.radians(_number(req, key, 0.0, -1e6, 1e6)))
     start, goal = (*points[0], headings[0]), (*points[-1], headings[1])
-    plan = plan_route(start, goal, radius, via=points[1:-1], corners=corners)
+    try:
+        plan = plan_route(start, goal, radius, via=points[1:-1], corners=corners)
+    except InputError as e:  # the planner speaks the command line's words: speak the API's
+        msg = re.sub(r"\bvia (\d+)\b", r"points[\1]", str(e))
+        msg = msg.replace("--min-radius", "min_radius")
+        raise InputError(msg) from None
     doc = path_graph_to_dict(plan.graph)
     _path(doc)  # the document round-trips: what the page loads next is valid
     return {"graph": doc, "length": float(plan.length), "mode": plan.mode, "detail": plan.detail}
@@ -959,7 +966,8 @@ def make_server(
     import quadwalk.animate
     import quadwalk.export.gltf
     import quadwalk.metrics
-    import quadwalk.render.plots  # noqa: F401  (imported now: the first edit answers at once)
+    import quadwalk.render.plots
+    import quadwalk.route.plan  # noqa: F401  (imported now: the first edit answers at once)
 
     try:
         family, kind, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]

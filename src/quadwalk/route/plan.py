@@ -120,7 +120,8 @@ def plan_route(
         graph = corner_route(np.vstack([start[:2], V, goal[:2]]), radius, h0, h1)
         n = len(graph.circles) - 2
         length = build_path(graph).total_length
-        return RoutePlan(graph, length, "corners", f"{n} rounded corners of radius {radius:g} m", V)
+        detail = f"{n} rounded corner{'' if n == 1 else 's'} of radius {radius:g} m"
+        return RoutePlan(graph, length, "corners", detail, V)
     for name, pose in (("--start", start), ("--goal", goal)):
         if len(pose) != 3:
             raise InputError(f"{name}: a heading is needed (x,y,heading_deg) unless --corners")

@@ -806,7 +806,8 @@ function renderPanel() {
   }
   $("ends").hidden = d.closed;
   for (const [id, key] of [["start-angle", "start_angle"], ["end-angle", "end_angle"]]) {
-    if (document.activeElement !== $(id)) $(id).value = d[key] ?? "";
+    // shown to 0.01°; the document keeps what it has (a generated route's exact angle)
+    if (document.activeElement !== $(id)) $(id).value = d[key] === undefined ? "" : round(d[key]);
     const bad = !!prob && prob.field === key;
     $(id).classList.toggle("bad", bad);
     $(id).title = bad ? prob.msg : "";
