@@ -979,10 +979,10 @@ async function previewRoute() {
 function routeFailed(e) {
   route.error = e.message;
   route.problem = e.problem || null;
-  // the point the error's field names; the corner messages name waypoints "via k" (points[k])
+  // the point the error's field names, and every other point its message names (two corners)
   const bad = new Set(), m = route.problem && route.problem.field && /^points\[(\d+)\]$/.exec(route.problem.field);
   if (m) bad.add(+m[1]);
-  for (const v of e.message.matchAll(/\bvia (\d+)\b/g)) bad.add(+v[1]);
+  for (const v of e.message.matchAll(/\bpoints\[(\d+)\]/g)) bad.add(+v[1]);
   route.bad = [...bad].filter((i) => i < route.points.length);
 }
 
