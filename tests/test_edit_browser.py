@@ -668,9 +668,10 @@ def test_route_errors_show_the_servers_message(page: Any, server: str) -> None:
     assert route_points(page)[2] == pts[1]
     assert editor(page, "e.route.problem.field") == "points[2]"
     assert msg.text_content() == "points[2] repeats points[1]: nothing to route between them"
+    # both points the message names are red (they lie on each other)
     assert page.eval_on_selector_all(
         "#editor circle.rpt.bad", "els => els.map(e => +e.dataset.point)"
-    ) == [2]
+    ) == [1, 2]
     page.locator("#route-make").click()
     settle(page)
     assert editor(page, "e.route.on") and editor(page, "e.state.doc") == doc
