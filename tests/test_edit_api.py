@@ -65,7 +65,7 @@ def error_of(resp, status: int = 400) -> str:
     assert resp.status_code == status, (resp.status_code, resp.content[:300])
     assert resp.headers["content-type"] == "application/json"
     body = resp.json()
-    assert set(body) == {"error", "field", "circles", "tangents", "segments"}
+    assert set(body) == {"error", "field", "circles", "tangents", "segments", "obstacles"}
     msg = body["error"]
     assert isinstance(msg, str) and "\n" not in msg and "Traceback" not in msg
     return msg
@@ -708,7 +708,11 @@ def test_route_errors_name_the_field(client: TestClient, body, message: str, fie
             {"points": st.lists(st.lists(st.floats(-30, 30), min_size=2, max_size=2), min_size=2,
                                 max_size=6)},
             optional={"min_radius": st.floats(0.1, 5), "corners": st.booleans(),
-                      "start_heading": st.floats(-360, 360), "goal_heading": st.floats(-360, 360)},
+                      "start_heading": st.floats(-360, 360), "goal_heading": st.floats(-360, 360),
+                      "obstacles": st.lists(st.fixed_dictionaries(
+                          {"center": st.lists(st.floats(-30, 30), min_size=2, max_size=2),
+                           "radius": st.floats(0.1, 4)}), max_size=4) | json_values,
+                      "margin": st.floats(0, 1) | json_values},
         ),
         json_values,
     )
@@ -732,3 +736,48 @@ def test_route_corner_errors_name_the_point_in_the_apis_words(client: TestClient
                                         "corners": True, "min_radius": 1.0})  # fmt: skip
     msg = error_of(r)
     assert "points[1] and points[2]" in msg and "lower min_radius" in msg, msg
+
+
+def test_route_around_obstacles_through_points(client: TestClient) -> None:
+    from quadwalk.route import obstacles_from_json
+    from quadwalk.route.obstacles import inflate
+
+    obstacles = [
+        {"center": [3.0, 0.2], "radius": 0.8},
+        {"polygon": [[8.0, 1.0], [10.0, 1.0], [10.0, 3.0], [8.0, 2.5]]},
+    ]
+    body = {"points": [[0, 0], [5, 0.9], [12, 1]], "min_radius": 0.8, "obstacles": obstacles,
+            "margin": 0.2}  # fmt: skip
+    r = client.post("/api/route", json=body)
+    assert r.status_code == 200, r.content
+    got = r.json()
+    assert got["mode"] == "obstacles" and "through 1 waypoints" in got["detail"]
+    path = build_path(path_graph_from_dict(got["graph"]))
+    assert path.nearest([[5, 0.9]])[1][0] < 1e-7
+    centers, radii, _ = inflate(obstacles_from_json(obstacles), 0.2, 0.8)
+    p = path.evaluate(np.linspace(0, path.total_length, 20000)).position
+    assert (np.linalg.norm(p[:, None] - centers[None], axis=-1) - radii).min() > -1e-9
+    assert client.post("/api/check", json={"graph": got["graph"]}).json()["report"]["ok"]
+
+
+@pytest.mark.parametrize(
+    ("extra", "message", "field", "named"),
+    [
+        ({"obstacles": [{"center": [5, 0.9], "radius": 0.5}]},
+         "points[1] (5, 0.9) is inside obstacle 1", "points[1]", [1]),
+        ({"obstacles": [{"center": [12, 1], "radius": 0.5}]},
+         "points[2] (12, 1) is inside obstacle 1", "points[2]", [1]),
+        ({"obstacles": [{"center": [1, 1], "radius": -1}]},
+         "obstacle 1: radius must be > 0", "obstacles[0]", [1]),
+        ({"obstacles": [{"center": [1, 1], "radius": 1}], "corners": True},
+         "obstacles cannot be combined with corners", "obstacles", []),
+        ({"obstacles": [{"center": [1, 1], "radius": 1}] * 201}, "too many obstacles", None, []),
+        ({"margin": -1}, "'margin' must be between 0 and 10", "margin", []),
+    ],
+)  # fmt: skip
+def test_route_obstacle_errors(client: TestClient, extra, message, field, named) -> None:
+    body = {"points": [[0, 0], [5, 0.9], [12, 1]], "min_radius": 0.8} | extra
+    r = client.post("/api/route", json=body)
+    msg = error_of(r)
+    assert message in msg and "--" not in msg, msg
+    assert r.json()["field"] == field and r.json()["obstacles"] == named

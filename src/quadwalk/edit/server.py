@@ -17,7 +17,7 @@ docs at ``/docs`` with Swagger UI vendored in ``static/swagger``):
                                 background into the server's own temporary folder
 ``GET  /api/render/{id}``       the job's state and progress
 ``GET  /api/render/{id}/video`` the finished MP4 (attachment)
-``POST /api/route``             points -> a generated path graph through them
+``POST /api/route``             points (and obstacles) -> a generated path graph through them
 ``POST /api/save``              graph document -> the validated document (attachment)
 
 Every user error is a 4xx with ``{"error", "field", "circles", "tangents",
@@ -80,7 +80,11 @@ CAMERAS = ("follow", "chase", "top", "fixed")
 EXAMPLES = ("fig2", "figure8", "open")
 WALK_FIELDS = ("graph", "speed", "gait", "size", "laps")
 RENDER_FIELDS = (*WALK_FIELDS, "width", "height", "camera")
-ROUTE_FIELDS = ("points", "min_radius", "corners", "start_heading", "goal_heading")
+ROUTE_FIELDS = (
+    "points", "min_radius", "corners", "start_heading", "goal_heading", "obstacles", "margin",
+)  # fmt: skip
+#: Most obstacles of one route request.
+MAX_OBSTACLES = 200
 #: Most points of one route request.
 MAX_ROUTE_POINTS = 50
 
@@ -154,12 +158,20 @@ class RouteRequest(BaseModel):
     goal_heading: float | None = Field(
         None, description="degrees; default: the direction from the last-but-one point"
     )
+    obstacles: list[dict[str, Any]] | None = Field(
+        None,
+        description="circles {'center': [x, y], 'radius': r} and polygons "
+        "{'polygon': [[x, y], ...]} to route around (the format of `quadwalk route --obstacles`)",
+    )
+    margin: float = Field(
+        0.2, ge=0, le=10, description="dog half-width plus clearance kept from obstacles, metres"
+    )
 
 
 class RouteInfo(BaseModel):
     graph: dict[str, Any] = Field(description="the generated path graph document")
     length: float = Field(description="metres")
-    mode: Literal["dubins", "waypoints", "corners"]
+    mode: Literal["dubins", "waypoints", "corners", "obstacles"]
     detail: str
 
 
@@ -173,6 +185,9 @@ class ApiError(BaseModel):
         default_factory=list, description="tangents named, 0-based into 'tangents'"
     )
     segments: list[str] = Field(default_factory=list, description="segments named, e.g. 'A5'")
+    obstacles: list[int] = Field(
+        default_factory=list, description="route obstacles named, 1-based in the request's order"
+    )
 
 
 class PathInfo(BaseModel):
@@ -221,7 +236,8 @@ _CIRCLE_FIELD = re.compile(r"^C(\d+): (center|radius|sense)\b")
 _LIST_FIELD = re.compile(r"^(tangents|points)\[(\d+)\]")
 _TOP_FIELD = re.compile(
     r"^'?(circles|tangents|closed|first_sense|start_angle|end_angle|name|speed|gait|size|laps"
-    r"|graph|width|height|camera|points|min_radius|corners|start_heading|goal_heading)'?\b"
+    r"|graph|width|height|camera|points|min_radius|corners|start_heading|goal_heading|obstacles"
+    r"|margin)'?\b"
 )
 
 
@@ -255,6 +271,8 @@ def error_body(message: str, n_circles: int | None = None, closed: bool = False)
         field_name = m[1]
     elif m := re.search(r"\bpoints\[(\d+)\]", message):
         field_name = f"points[{m[1]}]"
+    elif m := re.match(r"^obstacle (\d+):", message):
+        field_name = f"obstacles[{int(m[1]) - 1}]"
     if "tangent" in message and len(circles) == 2 and not segments:
         a, b = sorted(circles)
         if b == a + 1:
@@ -267,6 +285,7 @@ def error_body(message: str, n_circles: int | None = None, closed: bool = False)
         "circles": sorted(circles),
         "tangents": sorted(tangents),
         "segments": segments,
+        "obstacles": sorted({int(k) for k in re.findall(r"\bobstacle (\d+)\b", message)}),
     }
 
 
@@ -434,6 +453,22 @@ def summary(spec: WalkSpec, anim: Any) -> dict[str, Any]:
     }
 
 
+def _api_words(message: str, n: int) -> str:
+    """A route planner's message, which names command-line options, in the API's field names."""
+    last = f"points[{n - 1}]"
+    msg = re.sub(r"--via #(\d+)|\bvia (\d+)\b", lambda m: f"points[{m[1] or m[2]}]", message)
+    msg = msg.replace("--start", "points[0]").replace("--goal", last)
+    msg = re.sub(r"^start\b", "points[0]", msg)
+    msg = re.sub(r"^goal\b", last, msg)
+    msg = msg.replace("from start to goal", f"from points[0] to {last}")
+    msg = msg.replace("from the start", "from points[0]")
+    msg = msg.replace("move start or goal", "move the points")
+    msg = msg.replace("--clearance or --half-width", "margin")
+    for flag in ("min-radius", "obstacles", "corners"):
+        msg = msg.replace(f"--{flag}", flag.replace("-", "_"))
+    return msg
+
+
 def route_doc(req: Any) -> dict[str, Any]:
     """Validate a route request and generate its path graph (see :class:`RouteRequest`)."""
     from quadwalk.path import path_graph_to_dict
@@ -472,13 +507,25 @@ def route_doc(req: Any) -> dict[str, Any]:
             headings.append(math.atan2(b[1] - a[1], b[0] - a[0]))
         else:
             headings.append(math.radians(_number(req, key, 0.0, -1e6, 1e6)))
+    obstacles = None
+    if req.get("obstacles") is not None:
+        from quadwalk.route.obstacles import obstacles_from_json
+
+        if isinstance(req["obstacles"], list) and len(req["obstacles"]) > MAX_OBSTACLES:
+            raise InputError(
+                f"too many obstacles: {len(req['obstacles'])} (at most {MAX_OBSTACLES})"
+            )
+        if req["obstacles"]:
+            obstacles = obstacles_from_json(req["obstacles"])
+    margin = _number(req, "margin", 0.2, 0.0, 10.0)
     start, goal = (*points[0], headings[0]), (*points[-1], headings[1])
     try:
-        plan = plan_route(start, goal, radius, via=points[1:-1], corners=corners)
+        plan = plan_route(
+            start, goal, radius, via=points[1:-1], corners=corners, obstacles=obstacles,
+            margin=margin,
+        )  # fmt: skip
     except InputError as e:  # the planner speaks the command line's words: speak the API's
-        msg = re.sub(r"\bvia (\d+)\b", r"points[\1]", str(e))
-        msg = msg.replace("--min-radius", "min_radius")
-        raise InputError(msg) from None
+        raise InputError(_api_words(str(e), len(points))) from None
     doc = path_graph_to_dict(plan.graph)
     _path(doc)  # the document round-trips: what the page loads next is valid
     return {"graph": doc, "length": float(plan.length), "mode": plan.mode, "detail": plan.detail}
