@@ -781,3 +781,22 @@ def test_route_obstacle_errors(client: TestClient, extra, message, field, named)
     msg = error_of(r)
     assert message in msg and "--" not in msg, msg
     assert r.json()["field"] == field and r.json()["obstacles"] == named
+
+
+def test_stopping_the_server_ends_a_running_render_at_once() -> None:
+    with TestClient(create_app(), raise_server_exceptions=False) as c:
+        folder = FilePath(c.app.state.folder.name)
+        jobs = c.app.state.jobs
+        r = c.post("/api/render", json={"graph": fig2(), "width": 320, "height": 180})
+        assert r.status_code == 202
+        job = r.json()
+        deadline = time.monotonic() + 60
+        while c.get(job["status_url"]).json()["done"] < 3:  # under way
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        t0 = time.monotonic()
+    stopped = time.monotonic() - t0  # a full lap would take ~1 min more
+    assert stopped < 5, stopped
+    info = jobs.get(job["id"])
+    assert info.state == "failed" and "the server stopped" in info.error
+    assert info.done < info.total and not folder.exists()

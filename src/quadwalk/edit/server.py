@@ -43,7 +43,8 @@ import time
 import uuid
 from collections import OrderedDict
 from collections.abc import AsyncIterator, Iterator
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import wait as futures_wait
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path as FilePath
@@ -534,6 +535,10 @@ def route_doc(req: Any) -> dict[str, Any]:
 # ------------------------------------------------------------------ render jobs
 
 
+class RenderCancelledError(Exception):
+    """A render stopped because the server is stopping."""
+
+
 @dataclass
 class RenderJob:
     id: str
@@ -566,6 +571,8 @@ class RenderJobs:
         self.jobs: OrderedDict[str, RenderJob] = OrderedDict()
         self.lock = threading.Lock()
         self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="quadwalk-render")
+        self.closing = threading.Event()
+        self.futures: list[Future[None]] = []
 
     def submit(self, spec: WalkSpec, size: tuple[int, int], camera: str) -> RenderJob:
         from quadwalk.render.video import frame_indices
@@ -583,7 +590,9 @@ class RenderJobs:
                     self.jobs[old.id] = old
                     self.jobs.move_to_end(old.id, last=False)
                     break
-        self.pool.submit(self._run, job, anim, size, camera)
+        future = self.pool.submit(self._run, job, anim, size, camera)
+        with self.lock:
+            self.futures = [f for f in self.futures if not f.done()] + [future]
         return job
 
     def _run(self, job: RenderJob, anim: Any, size: tuple[int, int], camera: str) -> None:
@@ -593,6 +602,8 @@ class RenderJobs:
 
         def on_frame(done: int, total: int) -> None:
             job.done, job.total = done, total
+            if self.closing.is_set():  # the server stops: don't keep it waiting for minutes
+                raise RenderCancelledError("the server stopped")
 
         try:
             render_video(
@@ -600,6 +611,9 @@ class RenderJobs:
                 on_frame=on_frame,
             )  # fmt: skip
             job.state = "done"
+        except RenderCancelledError as e:
+            job.error = f"cancelled: {e}"
+            job.state = "failed"
         except Exception as e:  # a failed render is the job's state, not a crash
             log.exception("render %s failed", job.id)
             job.error = f"{type(e).__name__}: {e}".splitlines()[0]
@@ -612,8 +626,13 @@ class RenderJobs:
             raise LookupError(f"no render job {job_id!r} (finished jobs are kept {self.max_jobs})")
         return job
 
-    def close(self) -> None:
+    def close(self, timeout: float = 10.0) -> None:
+        """Stop: queued renders are dropped, the running one ends at its next frame."""
+        self.closing.set()
         self.pool.shutdown(wait=False, cancel_futures=True)
+        with self.lock:
+            running = [f for f in self.futures if not f.done()]
+        futures_wait(running, timeout)
 
 
 # ------------------------------------------------------------------ the app
