@@ -5,8 +5,9 @@
 //   POST /api/bvh    -> the same walk as BVH text
 //   POST /api/render -> a render job to poll, then its MP4
 //   POST /api/route  -> a path graph through the points clicked in route mode
-// Every error answer is {"error", "field", "circles", "tangents", "segments"}: the
-// circles (1-based) and tangents (0-based) it names are drawn in red.
+// Every error answer is {"error", "field", "circles", "tangents", "segments"} (and
+// /api/route's "obstacles"): the circles and obstacles (1-based) and tangents (0-based)
+// it names are drawn in red.
 // window.quadwalkEditor exposes the state for tests and the curious.
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
@@ -59,6 +60,10 @@ const route = (editor.route = {
   error: null, // the message of the last failed route request, null once one succeeds
   problem: null, // what that error names: {field, circles, tangents, segments}
   bad: [], // indices of the points it names (drawn red)
+  obstacles: [], // {center: [x, y], radius} | {polygon: [[x, y], ...]}, metres: routed around
+  margin: 0.2, // dog half-width + clearance kept from the obstacles, metres
+  obstacleSelected: null, // index of the clicked obstacle: Del removes it (before any point)
+  badObstacles: [], // indices of the obstacles the error names (drawn red)
   busy: false, // a route request is in flight
   making: false, // ... and it is "Make path"
 });
@@ -94,6 +99,7 @@ async function apiError(res) {
     circles: list(body && body.circles).filter(Number.isInteger),
     tangents: list(body && body.tangents).filter(Number.isInteger),
     segments: list(body && body.segments).filter((x) => typeof x === "string"),
+    obstacles: list(body && body.obstacles).filter(Number.isInteger),
   };
   return err;
 }
@@ -434,6 +440,9 @@ function fitView() {
   for (const [x, y] of route.on ? route.points : []) {
     x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y);
   }
+  for (const b of route.on ? route.obstacles.map(obstacleBox).filter(Boolean) : []) {
+    x0 = Math.min(x0, b[0]); y0 = Math.min(y0, b[1]); x1 = Math.max(x1, b[2]); y1 = Math.max(y1, b[3]);
+  }
   const pad = 1.6, top = $("legend").offsetHeight + 14; // metres of margin; pixels kept for the legend
   view.scale = Math.min(view.w / (x1 - x0 + 2 * pad), (view.h - top) / (y1 - y0 + 2 * pad));
   view.ox = view.w / 2 - ((x0 + x1) / 2) * view.scale;
@@ -484,6 +493,7 @@ function render() {
     const [, sy] = toScreen(0, y);
     el("line", { x1: 0, x2: view.w, y1: sy, y2: sy, class: y === 0 ? "axis" : y % 5 === 0 ? "grid5" : "grid1" }, g0);
   }
+  if (route.obstacles.length) renderObstacles(); // faint outside route mode
   // candidate tangents
   const p = editor.path;
   const stale = !!editor.pathError;
@@ -636,8 +646,11 @@ svg.addEventListener("pointerdown", (ev) => {
   const [sx, sy] = local(ev);
   if (route.on) {
     // a route point is dragged; the ground pans, or (a click) gets a new point
-    const i = hitPoint(sx, sy);
+    // Shift+drag makes a circle obstacle (press: centre, drag: radius); an obstacle is moved
+    const i = hitPoint(sx, sy), k = i === null && !ev.shiftKey ? hitObstacle(sx, sy) : null;
     if (i !== null) drag = { mode: "point", i, sx, sy, moved: false, p0: [...route.points[i]] };
+    else if (ev.shiftKey) drag = { mode: "new-obstacle", k: null, sx, sy, moved: false, c: toWorld(sx, sy).map((v) => round(v)) };
+    else if (k !== null) drag = { mode: "obstacle", k, sx, sy, moved: false, o0: JSON.parse(JSON.stringify(route.obstacles[k])) };
     else drag = { mode: "pan", sx, sy, ox: view.ox, oy: view.oy, moved: false };
     svg.setPointerCapture(ev.pointerId);
     return;
@@ -680,7 +693,7 @@ svg.addEventListener("pointermove", (ev) => {
   const [wx, wy] = toWorld(sx, sy);
   $("cursor").textContent = `x ${wx.toFixed(2)}  y ${wy.toFixed(2)} m`;
   if (!drag && route.on) {
-    svg.style.cursor = hitPoint(sx, sy) !== null ? "grab" : "crosshair";
+    svg.style.cursor = hitPoint(sx, sy) !== null ? "grab" : !ev.shiftKey && hitObstacle(sx, sy) !== null ? "move" : "crosshair";
     return;
   }
   if (!drag) {
@@ -696,7 +709,19 @@ svg.addEventListener("pointermove", (ev) => {
   if (drag.mode === "point") {
     const [x0, y0] = toWorld(drag.sx, drag.sy);
     route.points[drag.i] = [round(drag.p0[0] + wx - x0), round(drag.p0[1] + wy - y0)];
-    route.selected = drag.i;
+    route.selected = drag.i; route.obstacleSelected = null;
+    routeEdited();
+  } else if (drag.mode === "obstacle") {
+    const [x0, y0] = toWorld(drag.sx, drag.sy), dx = wx - x0, dy = wy - y0, o = drag.o0;
+    const shift = ([x, y]) => [round(x + dx), round(y + dy)];
+    route.obstacles[drag.k] = o.polygon ? { ...o, polygon: o.polygon.map(shift) } : { ...o, center: shift(o.center) };
+    selectObstacle(drag.k);
+    routeEdited();
+  } else if (drag.mode === "new-obstacle") {
+    const radius = Math.max(MIN_OBSTACLE_RADIUS, round(Math.hypot(wx - drag.c[0], wy - drag.c[1])));
+    if (drag.k === null) { route.obstacles.push({ center: drag.c, radius }); drag.k = route.obstacles.length - 1; }
+    else route.obstacles[drag.k].radius = radius;
+    selectObstacle(drag.k);
     routeEdited();
   } else if (drag.mode === "angle") {
     const d = state.doc, k = drag.end === "start" ? 0 : d.circles.length - 1, [cx, cy] = d.circles[k].center;
@@ -722,8 +747,10 @@ svg.addEventListener("pointerup", (ev) => {
   const [sx, sy] = local(ev);
   const dr = drag;
   drag = null;
-  if (dr.moved) { if (dr.mode !== "pan" && dr.mode !== "point") record(); return; }
-  if (dr.mode === "point") { route.selected = dr.i; render(); return; }
+  if (dr.moved) { if (!["pan", "point", "obstacle", "new-obstacle"].includes(dr.mode)) record(); return; }
+  if (dr.mode === "point") { route.selected = dr.i; route.obstacleSelected = null; render(); return; }
+  if (dr.mode === "obstacle") { selectObstacle(dr.k); render(); return; }
+  if (dr.mode === "new-obstacle") return; // a Shift+click: no obstacle without a radius
   if (route.on && dr.mode === "pan") { addPoint(...toWorld(sx, sy)); return; }
   if (dr.mode === "move" || dr.mode === "radius") { state.selected = dr.i; render(); renderPanel(); }
   else if (dr.mode === "tangent") toggleTangent(dr.k);
@@ -754,7 +781,11 @@ window.addEventListener("keydown", (ev) => {
   const plain = !ev.ctrlKey && !ev.metaKey && !ev.altKey;
   if (plain && ev.key.toLowerCase() === "r") { ev.preventDefault(); setRouteMode(!route.on); return; }
   if (route.on) {
-    if (ev.key === "Delete" || ev.key === "Backspace") { ev.preventDefault(); removePoint(route.selected ?? route.points.length - 1); }
+    if (ev.key === "Delete" || ev.key === "Backspace") {
+      ev.preventDefault(); // the selected obstacle, else the selected point, else the last point
+      if (route.obstacleSelected !== null) removeObstacle(route.obstacleSelected);
+      else removePoint(route.selected ?? route.points.length - 1);
+    }
   } else {
     if ((ev.key === "Delete" || ev.key === "Backspace") && state.selected !== null) { ev.preventDefault(); deleteCircle(state.selected); }
     if ((ev.key === "[" || ev.key === "]") && state.selected !== null) { ev.preventDefault(); moveCircle(state.selected, ev.key === "[" ? -1 : +1); }
@@ -902,7 +933,7 @@ function setRouteMode(on) {
   if (!state.doc || on === route.on) return;
   cancelRoute();
   route.on = on;
-  route.selected = null;
+  route.selected = null; route.obstacleSelected = null;
   state.selected = null; hoverCircle = null;
   $("legend-edit").hidden = on;
   $("legend-route").hidden = !on;
@@ -924,7 +955,7 @@ function hitPoint(sx, sy) {
 
 function addPoint(x, y) {
   route.points.push([round(x), round(y)]);
-  route.selected = null;
+  route.selected = null; route.obstacleSelected = null;
   routeEdited();
 }
 
@@ -933,6 +964,94 @@ function removePoint(i) {
   route.points.splice(i, 1);
   route.selected = null;
   routeEdited();
+}
+
+// --- obstacles: circles and polygons (from a file) the route keeps `margin` away from,
+// in the server's format and order (its messages name "obstacle k", 1-based)
+const MIN_OBSTACLE_RADIUS = 0.1;
+const finiteXY = (v) => Array.isArray(v) && v.length === 2 && v.every(Number.isFinite);
+const isCircleObstacle = (o) => !!o && finiteXY(o.center) && Number.isFinite(o.radius); // (r <= 0: a dot, the server says why)
+const isPolygonObstacle = (o) => !!o && Array.isArray(o.polygon) && o.polygon.length >= 3 && o.polygon.every(finiteXY);
+
+function clearance(o) {
+  // the radius the planner keeps the route out of: radius + margin, at least the turning radius
+  const m = Number.isFinite(route.margin) ? route.margin : 0, r = Number.isFinite(route.minRadius) ? route.minRadius : 0;
+  return Math.max(o.radius + m, r);
+}
+
+function obstacleBox(o) {
+  // [x0, y0, x1, y1] of an obstacle with its clearance, or null if it cannot be drawn
+  if (isCircleObstacle(o)) { const [x, y] = o.center, r = clearance(o); return [x - r, y - r, x + r, y + r]; }
+  if (!isPolygonObstacle(o)) return null;
+  const xs = o.polygon.map((v) => v[0]), ys = o.polygon.map((v) => v[1]);
+  return [Math.min(...xs), Math.min(...ys), Math.max(...xs), Math.max(...ys)];
+}
+
+function insidePolygon([x, y], P) {
+  let inside = false;
+  for (let i = 0, j = P.length - 1; i < P.length; j = i++) {
+    const [xi, yi] = P[i], [xj, yj] = P[j];
+    if ((yi > y) !== (yj > y) && x < xi + ((y - yi) * (xj - xi)) / (yj - yi)) inside = !inside;
+  }
+  return inside;
+}
+
+function hitObstacle(sx, sy) {
+  // index of the obstacle under the pointer (the topmost: the latest), or null
+  const w = toWorld(sx, sy);
+  for (let k = route.obstacles.length - 1; k >= 0; k--) {
+    const o = route.obstacles[k];
+    if (isCircleObstacle(o)) {
+      const [cx, cy] = toScreen(...o.center);
+      if (Math.hypot(sx - cx, sy - cy) < Math.max(o.radius * view.scale, 8)) return k;
+    } else if (isPolygonObstacle(o) && insidePolygon(w, o.polygon)) return k;
+  }
+  return null;
+}
+
+function selectObstacle(k) {
+  route.obstacleSelected = k;
+  route.selected = null; // one thing selected: Del removes it
+}
+
+function removeObstacle(k) {
+  if (k === null || k < 0 || k >= route.obstacles.length) return;
+  route.obstacles.splice(k, 1);
+  route.obstacleSelected = null;
+  routeEdited();
+}
+
+function setObstacles(list) {
+  route.obstacles = list;
+  route.obstacleSelected = null;
+  routeEdited();
+}
+
+function renderObstacles() {
+  // grey bodies, the clearance of circles dotted, numbered O1..On like the server's messages;
+  // faint and unlabelled outside route mode (the route made around them stays readable)
+  const g = el("g", { class: "obstacle-layer" + (route.on ? "" : " faint") }, svg);
+  route.obstacles.forEach((o, k) => {
+    const bad = route.on && route.badObstacles.includes(k), sel = route.on && k === route.obstacleSelected;
+    const cls = bad ? " bad" : sel ? " sel" : "";
+    let body = null, label = null;
+    if (isCircleObstacle(o)) {
+      const [cx, cy] = toScreen(...o.center);
+      el("circle", { cx, cy, r: Math.max(1, clearance(o) * view.scale), class: "obst-ring" + cls, "data-obstacle": k }, g);
+      body = el("circle", { cx, cy, r: Math.max(2, o.radius * view.scale), class: "obst" + cls, "data-obstacle": k }, g);
+      label = [cx, cy];
+    } else if (isPolygonObstacle(o)) {
+      body = el("polygon", { points: pointsAttr(o.polygon), class: "obst" + cls, "data-obstacle": k }, g);
+      const n = o.polygon.length;
+      label = toScreen(o.polygon.reduce((a, v) => a + v[0], 0) / n, o.polygon.reduce((a, v) => a + v[1], 0) / n);
+    }
+    if (!body) return; // malformed: the server's message says what is wrong with it
+    const what = o.polygon ? `polygon of ${o.polygon.length} vertices` : `circle r ${o.radius} m at (${o.center.join(", ")}), clearance ${round(clearance(o), 1000)} m`;
+    el("title", {}, body).textContent = `obstacle ${k + 1}: ${what}` + (bad ? `: ${route.error}` : "");
+    if (!route.on) return;
+    const t = el("text", { x: label[0].toFixed(1), y: label[1].toFixed(1), class: "olab" + cls, "data-obstacle": k }, g);
+    t.textContent = `O${k + 1}`;
+  });
 }
 
 function cancelRoute() {
@@ -945,7 +1064,7 @@ function cancelRoute() {
 
 function routeEdited() {
   cancelRoute();
-  route.error = null; route.problem = null; route.bad = [];
+  route.error = null; route.problem = null; route.bad = []; route.badObstacles = [];
   if (route.points.length >= 2) {
     route.stale = !!route.preview;
     routeTimer = setTimeout(previewRoute, WALK_DEBOUNCE_MS);
@@ -955,7 +1074,9 @@ function routeEdited() {
   render(); renderPanel(); renderStatus();
 }
 
-const routeBody = () => ({ points: route.points, min_radius: route.minRadius, corners: route.corners });
+const routeBody = () => ({
+  points: route.points, min_radius: route.minRadius, corners: route.corners, obstacles: route.obstacles, margin: route.margin,
+});
 
 async function previewRoute() {
   routeTimer = null;
@@ -984,6 +1105,11 @@ function routeFailed(e) {
   if (m) bad.add(+m[1]);
   for (const v of e.message.matchAll(/\bpoints\[(\d+)\]/g)) bad.add(+v[1]);
   route.bad = [...bad].filter((i) => i < route.points.length);
+  // the obstacles it names (1-based in the answer), and the one its field is (obstacles[k])
+  const obs = new Set((route.problem ? route.problem.obstacles || [] : []).map((k) => k - 1));
+  const f = route.problem && route.problem.field && /^obstacles\[(\d+)\]$/.exec(route.problem.field);
+  if (f) obs.add(+f[1]);
+  route.badObstacles = [...obs].filter((k) => k >= 0 && k < route.obstacles.length).sort((a, b) => a - b);
 }
 
 async function makePath() {
@@ -991,7 +1117,7 @@ async function makePath() {
   cancelRoute();
   const seq = routeSeq;
   route.busy = route.making = true;
-  route.error = null; route.problem = null; route.bad = [];
+  route.error = null; route.problem = null; route.bad = []; route.badObstacles = [];
   renderPanel(); renderStatus();
   try {
     const res = await api("/api/route", routeBody());
@@ -1002,7 +1128,8 @@ async function makePath() {
     $("example").value = "";
     setDoc(res.graph); // recorded: one Ctrl+Z brings the previous graph back
     const detail = res.detail.length > 70 ? `${res.detail.slice(0, 69)}…` : res.detail;
-    job(`made a ${res.mode} path, ${res.length.toFixed(2)} m: ${detail}`, "ok");
+    const what = res.mode === "obstacles" ? "a path around the obstacles" : `a ${res.mode} path`;
+    job(`made ${what}, ${res.length.toFixed(2)} m: ${detail}`, "ok");
     $("status-job").title = `${res.mode}: ${res.detail}`;
   } catch (e) {
     if (seq !== routeSeq) return;
@@ -1058,6 +1185,8 @@ function renderRouteStatus() {
   else if (route.busy || routeTimer !== null) status(route.making ? "making the path…" : "routing…", "busy");
   else if (pv) status(`preview: ${pv.mode} path, ${pv.length.toFixed(2)} m (${pv.detail}) — Make path loads it`, "ok");
   const bits = [`${n} route point${n === 1 ? "" : "s"}`, `min radius ${Number.isFinite(route.minRadius) ? route.minRadius : "?"} m`, route.corners ? "round corners" : "shortest route"];
+  const m = route.obstacles.length;
+  if (m) bits.push(`${m} obstacle${m === 1 ? "" : "s"}, margin ${Number.isFinite(route.margin) ? route.margin : "?"} m`);
   $("status-info").textContent = bits.join(" · ");
 }
 
@@ -1066,10 +1195,15 @@ function renderRoutePanel() {
   $("route-count").textContent = n ? `${n} point${n === 1 ? "" : "s"}` : "no points";
   $("route-make").disabled = n < 2 || route.making;
   $("route-clear").disabled = !n;
+  const m = route.obstacles.length;
+  $("route-obs-count").textContent = m ? `${m} obstacle${m === 1 ? "" : "s"}` : "no obstacles";
+  $("route-obs-clear").disabled = $("route-obs-save").disabled = !m;
   const field = route.error && route.problem ? route.problem.field : null;
-  for (const [id, key] of [["route-radius", "min_radius"], ["route-corners", "corners"]]) {
-    $(id).classList.toggle("bad", field === key);
-    $(id).title = field === key ? route.error : "";
+  // "obstacles": the list as a whole (with round corners: not yet), the button that loads it
+  for (const [id, key] of [["route-radius", "min_radius"], ["route-corners", "corners"], ["route-margin", "margin"], ["route-obs-open", "obstacles"]]) {
+    const bad = field === key || (key === "corners" && field === "obstacles" && route.corners);
+    $(id).classList.toggle("bad", bad);
+    $(id).title = bad ? route.error : $(id).dataset.title ?? "";
   }
 }
 
@@ -1081,6 +1215,33 @@ $("route-radius").addEventListener("input", (e) => {
   routeEdited();
 });
 $("route-corners").addEventListener("change", (e) => { route.corners = e.target.checked; routeEdited(); });
+$("route-margin").addEventListener("input", (e) => {
+  route.margin = parseFloat(e.target.value); // not a number: sent as null, the server says why
+  routeEdited();
+});
+$("route-obs-clear").addEventListener("click", () => setObstacles([]));
+$("route-obs-open").addEventListener("click", () => $("route-obs-file").click());
+$("route-obs-file").addEventListener("change", async (e) => {
+  // a list of obstacles or {"obstacles": [...]} (the file `quadwalk route --obstacles` reads);
+  // the items go to the server as they are: it says what is wrong with one
+  const f = e.target.files[0];
+  e.target.value = "";
+  if (!f) return;
+  try {
+    const data = JSON.parse(await f.text());
+    const list = Array.isArray(data) ? data : data && Array.isArray(data.obstacles) ? data.obstacles : null;
+    if (!list) throw new Error('not a list of obstacles or {"obstacles": [...]}');
+    setObstacles(list);
+    fitView();
+    job(`${f.name}: ${list.length} obstacle${list.length === 1 ? "" : "s"}`, "ok");
+  } catch (err) {
+    job(`${f.name}: ${err.message}`, "error");
+  }
+});
+$("route-obs-save").addEventListener("click", () => {
+  saveBlob(new Blob([JSON.stringify(route.obstacles, null, 1) + "\n"], { type: "application/json" }), "obstacles.json");
+});
+for (const id of ["route-radius", "route-corners", "route-margin", "route-obs-open"]) $(id).dataset.title = $(id).title;
 
 // ---------------------------------------------------------------- downloads
 async function postForBlob(url, body) {
