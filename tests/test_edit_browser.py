@@ -24,6 +24,7 @@ from matplotlib.image import imread
 from browser_tools import CHROMIUM, CHROMIUM_ARGS
 from quadwalk.edit.server import make_server
 from quadwalk.path import build_path, load_path_graph, path_graph_from_dict
+from quadwalk.route.obstacles import inflate, obstacles_from_json, points_in_polygon
 
 SIZE = (1400, 820)
 #: The screenshot is kept here for a human to look at.
@@ -685,6 +686,165 @@ def test_route_errors_show_the_servers_message(page: Any, server: str) -> None:
     settle(page)
     assert not editor(page, "e.route.on") and editor(page, "e.pathError") is None
     assert "ok" in msg.get_attribute("class")
+
+
+#: The obstacles of ``quadwalk route --obstacles`` in the examples: three circles, a polygon.
+OBSTACLES = FilePath(__file__).resolve().parents[1] / "examples" / "obstacles.json"
+
+
+def enter_route_mode(page: Any) -> None:
+    """Fig. 2 in route mode with no points and no obstacles, min radius 1 m, margin 0.2 m."""
+    page.locator("#editor").focus()
+    if editor(page, "e.route.on"):
+        page.keyboard.press("Escape")
+    page.locator("#example").select_option("fig2")
+    settle(page)
+    page.locator("#editor").focus()
+    page.keyboard.press("r")
+    for button in ("#route-clear", "#route-obs-clear"):  # (disabled: nothing to clear)
+        if not page.locator(button).is_disabled():
+            page.locator(button).click()
+    page.locator("#route-radius").fill("1")
+    page.locator("#route-margin").fill("0.2")
+    page.locator("#route-corners").uncheck()
+    page.locator("#fit").click()  # Fig. 2 in view (an earlier test may have zoomed elsewhere)
+    settle(page)
+    assert editor(page, "[e.route.on, e.route.points, e.route.obstacles]") == [True, [], []]
+
+
+def test_route_around_obstacles_loaded_from_a_file(page: Any, server: str) -> None:
+    enter_route_mode(page)
+    with page.expect_file_chooser() as chooser:
+        page.locator("#route-obs-open").click()
+    chooser.value.set_files(str(OBSTACLES))
+    page.wait_for_function("window.quadwalkEditor.route.obstacles.length === 4")
+    obstacles = json.loads(OBSTACLES.read_text())
+    assert editor(page, "e.route.obstacles") == obstacles
+    assert editor(page, "e.route.margin") == 0.2
+    assert page.locator("#route-obs-count").text_content() == "4 obstacles"
+    # drawn: three grey circles with a dotted clearance, the polygon; numbered like the server
+    assert page.locator("#editor circle.obst").count() == 3
+    assert page.locator("#editor polygon.obst").count() == 1
+    assert page.locator("#editor text.olab").all_text_contents() == ["O1", "O2", "O3", "O4"]
+    rings = page.eval_on_selector_all(
+        "#editor circle.obst-ring", "els => els.map(e => +e.getAttribute('r'))"
+    )
+    scale = editor(page, "e.toScreen(1, 0)[0] - e.toScreen(0, 0)[0]")
+    # radius + margin, at least the turning radius (the server's "clearance radius")
+    assert np.allclose(rings, [1.0 * scale, 1.2 * scale, 1.0 * scale], rtol=1e-3)
+    # three points around them: the straight legs would cross O3's clearance and the polygon
+    clicked = [(0.0, 0.0), (6.0, 4.0), (12.0, 0.0)]
+    for x, y in clicked:
+        click_world(page, x, y)
+    settle(page)
+    pts = route_points(page)
+    assert np.allclose(pts, clicked, atol=0.01)
+    assert editor(page, "e.route.preview.mode") == "obstacles"
+    assert editor(page, "e.route.error") is None
+    assert "obstacles path" in page.locator("#status-msg").text_content()
+    name, data = download(page, "#route-obs-save")  # what was loaded, to load again
+    assert name == "obstacles.json" and json.loads(data) == obstacles
+    page.locator("#route-make").click()
+    settle(page)
+    body = {
+        "points": pts,
+        "min_radius": 1.0,
+        "corners": False,
+        "obstacles": obstacles,
+        "margin": 0.2,
+    }
+    status, direct = post_json(f"{server}api/route", body)
+    assert status == 200 and direct["mode"] == "obstacles"
+    assert editor(page, "e.route.result") == direct
+    doc = editor(page, "e.state.doc")
+    assert path_graph_from_dict(doc) == path_graph_from_dict(direct["graph"])
+    assert editor(page, "e.pathError") is None and not editor(page, "e.route.on")
+    job = page.locator("#status-job").text_content()
+    assert f"made a path around the obstacles, {direct['length']:.2f} m" in job
+    # the path goes around the obstacles: longer than the route without them, clear of each one
+    _, free = post_json(f"{server}api/route", {**body, "obstacles": []})
+    assert direct["length"] > free["length"] + 0.5
+    segs = editor(page, "e.path.segments")
+    assert segs[0]["start"] == pytest.approx(pts[0], abs=1e-6)
+    assert segs[-1]["end"] == pytest.approx(pts[-1], abs=1e-6)
+    samples = path_samples(segs)
+    assert np.hypot(*(samples - pts[1]).T).min() < 0.02  # through the waypoint
+    centers, radii, _ = inflate(obstacles_from_json(obstacles), 0.2, 1.0)
+    gap = np.linalg.norm(samples[:, None] - centers[None], axis=-1) - radii
+    assert gap.min() > -1e-6
+    assert not points_in_polygon(samples, np.array(obstacles[3]["polygon"])).any()
+    # the obstacles stay, faint and unnumbered in the editor
+    assert editor(page, "e.route.obstacles") == obstacles
+    assert page.locator("#editor g.obstacle-layer.faint .obst").count() == 4
+    assert page.locator("#editor text.olab").count() == 0
+
+
+def test_route_obstacles_drawn_dragged_and_deleted(page: Any, server: str) -> None:
+    enter_route_mode(page)
+    pts = [[-6.0, -2.0], [0.0, 3.0], [6.0, -2.0]]
+    for x, y in pts:
+        click_world(page, x, y)
+    # Shift+drag: a circle obstacle, centre where pressed, radius as far as dragged
+    page.keyboard.down("Shift")
+    drag_world(page, [3.0, 4.0], [3.8, 4.0])
+    page.keyboard.up("Shift")
+    settle(page)
+    assert route_points(page) == pts  # no point added
+    (obstacle,) = editor(page, "e.route.obstacles")
+    assert obstacle["center"] == pytest.approx([3.0, 4.0], abs=0.011)
+    assert obstacle["radius"] == pytest.approx(0.8, abs=0.011)
+    assert editor(page, "[e.route.obstacleSelected, e.route.selected]") == [0, None]
+    assert page.locator("#editor circle.obst.sel").count() == 1
+    assert (
+        editor(page, "e.route.error") is None
+        and editor(page, "e.route.preview.mode") == "obstacles"
+    )
+    # dragged onto P2: the server's "inside obstacle 1", the obstacle and the point red
+    drag_world(page, [3.0, 4.0], [0.2, 3.1])
+    settle(page)
+    (moved,) = editor(page, "e.route.obstacles")
+    assert moved["center"] == pytest.approx([0.2, 3.1], abs=0.011)
+    body = {"points": pts, "min_radius": 1.0, "obstacles": [moved], "margin": 0.2}
+    status, direct = post_json(f"{server}api/route", body)
+    assert status == 400 and direct["field"] == "points[1]" and direct["obstacles"] == [1]
+    assert "is inside obstacle 1" in direct["error"]
+    msg = page.locator("#status-msg")
+    assert msg.text_content() == direct["error"] and "error" in msg.get_attribute("class")
+    assert editor(page, "[e.route.bad, e.route.badObstacles]") == [[1], [0]]
+    assert page.eval_on_selector_all(
+        "#editor circle.rpt.bad", "els => els.map(e => +e.dataset.point)"
+    ) == [1]
+    assert page.locator("#editor circle.obst.bad").count() == 1
+    assert page.locator("#editor circle.obst-ring.bad").count() == 1
+    assert editor(page, "e.route.preview") is None
+    # round corners with obstacles: the server's message (not yet)
+    page.locator("#route-corners").check()
+    settle(page)
+    assert msg.text_content() == "obstacles cannot be combined with corners (yet)"
+    assert "bad" in page.locator("#route-corners").get_attribute("class")
+    page.locator("#route-corners").uncheck()
+    settle(page)
+    assert msg.text_content() == direct["error"]
+    # a click selects the point, another the obstacle; Del removes the obstacle, the error goes
+    click_world(page, *pts[0])
+    assert editor(page, "[e.route.obstacleSelected, e.route.selected]") == [None, 0]
+    click_world(page, 0.8, 2.8)  # in the obstacle, off P2
+    assert editor(page, "[e.route.obstacleSelected, e.route.selected]") == [0, None]
+    assert route_points(page) == pts  # the click on the obstacle added no point
+    page.keyboard.press("Delete")
+    settle(page)
+    assert editor(page, "e.route.obstacles") == [] and route_points(page) == pts
+    assert editor(page, "[e.route.error, e.route.bad, e.route.badObstacles]") == [None, [], []]
+    assert page.locator("#editor .obst").count() == 0
+    assert editor(page, "e.route.preview.mode") == "waypoints" and "ok" in msg.get_attribute(
+        "class"
+    )
+    # with nothing selected Del is for the points again: the last one goes
+    page.keyboard.press("Delete")
+    settle(page)
+    assert route_points(page) == pts[:2]
+    page.keyboard.press("Escape")
+    assert not editor(page, "e.route.on")
 
 
 def test_screenshot(page: Any, tmp_path: FilePath) -> None:
