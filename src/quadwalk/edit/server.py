@@ -518,7 +518,7 @@ def route_doc(req: Any) -> dict[str, Any]:
             )
         if req["obstacles"]:
             obstacles = obstacles_from_json(req["obstacles"])
-    margin = _number(req, "margin", 0.2, 0.0, 10.0)
+    margin = 0.2 if req.get("margin") is None else _number(req, "margin", 0.2, 0.0, 10.0)
     start, goal = (*points[0], headings[0]), (*points[-1], headings[1])
     try:
         plan = plan_route(

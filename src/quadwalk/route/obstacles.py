@@ -388,7 +388,7 @@ def route_around_obstacles(
             k = int(inside[np.argmin(d[inside] - radii[inside])])
             raise InputError(
                 f"{name} ({pose[0]:g}, {pose[1]:g}) is inside {culprits[source[k]]} "
-                f"(inflated by {margin:g} m to clearance radius {radii[k]:g} m)"
+                f"(clearance radius {radii[k]:g} m: {_clearance_why(radii[k], margin, radius)})"
             )
         for j, P in enumerate(obstacles.polygons):
             if points_in_polygon(pose[:2], P):
@@ -403,6 +403,13 @@ def route_around_obstacles(
         msg = msg.replace("from start to goal", f"from {names[0]} to {names[1]}")
         raise InputError(msg) from None
     return Route(graph, length, centers, radii)
+
+
+def _clearance_why(clearance: float, margin: float, radius: float) -> str:
+    """How an inflated radius came about, for messages."""
+    if clearance <= radius * (1 + 1e-12):  # inflate() raised it to the turning radius
+        return f"at least the turning radius {radius:g} m"
+    return f"its radius + {margin:g} m margin"
 
 
 def _pose_circles(pose: NDArray, radius: float) -> tuple[NDArray, NDArray, NDArray]:

@@ -211,5 +211,6 @@ def _via_around_obstacles(
         centers, radii = leg.centers, leg.radii
     graph = chain_to_graph(turns, a_start, a_end)
     hd = ", ".join(f"{math.degrees(a) % 360:.2f}" for a in h)
-    detail = f"around {len(radii)} inflated circles, through {len(V)} waypoints (headings {hd} deg)"
+    through = f"{len(V)} waypoint{'' if len(V) == 1 else 's'}"
+    detail = f"around {len(radii)} inflated circles, through {through} (headings {hd} deg)"
     return RoutePlan(graph, length, "obstacles", detail, V, (centers, radii))
