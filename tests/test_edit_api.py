@@ -751,7 +751,7 @@ def test_route_around_obstacles_through_points(client: TestClient) -> None:
     r = client.post("/api/route", json=body)
     assert r.status_code == 200, r.content
     got = r.json()
-    assert got["mode"] == "obstacles" and "through 1 waypoints" in got["detail"]
+    assert got["mode"] == "obstacles" and "through 1 waypoint (" in got["detail"]
     path = build_path(path_graph_from_dict(got["graph"]))
     assert path.nearest([[5, 0.9]])[1][0] < 1e-7
     centers, radii, _ = inflate(obstacles_from_json(obstacles), 0.2, 0.8)
