@@ -96,8 +96,14 @@ def click_world(pg: Any, x: float, y: float) -> None:
 
 def drag_world(pg: Any, a: list[float], b: list[float], steps: int = 6) -> None:
     """Drag with the mouse from world point ``a`` to ``b`` in the top view."""
+    sa, sb = editor(pg, f"[e.toScreen({a[0]}, {a[1]}), e.toScreen({b[0]}, {b[1]})]")
+    drag_screen(pg, sa, sb, steps)
+
+
+def drag_screen(pg: Any, a: list[float], b: list[float], steps: int = 6) -> None:
+    """Drag from pixel ``a`` to pixel ``b`` of the top view in ``steps`` pointer moves."""
     box = pg.locator("#editor").bounding_box()
-    (ax, ay), (bx, by) = editor(pg, f"[e.toScreen({a[0]}, {a[1]}), e.toScreen({b[0]}, {b[1]})]")
+    (ax, ay), (bx, by) = a, b
     pg.mouse.move(box["x"] + ax, box["y"] + ay)
     pg.mouse.down()
     for k in range(1, steps + 1):
@@ -196,13 +202,8 @@ def test_clicking_the_ground_adds_a_circle(page: Any) -> None:
 def test_dragging_a_circle_moves_it_and_the_path(page: Any) -> None:
     c0 = editor(page, "e.state.doc.circles[3].center")
     length = editor(page, "e.path.length")
-    box = page.locator("#editor").bounding_box()
     sx, sy = editor(page, f"e.toScreen({c0[0]}, {c0[1]})")
-    page.mouse.move(box["x"] + sx, box["y"] + sy)
-    page.mouse.down()
-    for k in range(1, 6):
-        page.mouse.move(box["x"] + sx + 8 * k, box["y"] + sy - 4 * k)
-    page.mouse.up()
+    drag_screen(page, [sx, sy], [sx + 40, sy - 20], steps=5)
     settle(page)
     c1 = editor(page, "e.state.doc.circles[3].center")
     scale = editor(page, "e.toScreen(1, 0)[0] - e.toScreen(0, 0)[0]")
@@ -217,13 +218,8 @@ def test_undo_takes_back_a_whole_drag_and_redo_replays_it(page: Any) -> None:
     length = editor(page, "e.path.length")
     past = editor(page, "e.history().past")
     c = editor(page, "e.state.doc.circles[2].center")
-    box = page.locator("#editor").bounding_box()
     sx, sy = editor(page, f"e.toScreen({c[0]}, {c[1]})")
-    page.mouse.move(box["x"] + sx, box["y"] + sy)
-    page.mouse.down()
-    for k in range(1, 8):  # seven pointer moves, one edit
-        page.mouse.move(box["x"] + sx, box["y"] + sy + 3 * k)
-    page.mouse.up()
+    drag_screen(page, [sx, sy], [sx, sy + 21], steps=7)  # seven pointer moves, one edit
     settle(page)
     assert editor(page, "e.history().past") == past + 1
     assert editor(page, "e.state.doc.circles[2].center") != c
