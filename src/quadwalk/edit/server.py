@@ -21,8 +21,8 @@ docs at ``/docs`` with Swagger UI vendored in ``static/swagger``):
 ``POST /api/save``              graph document -> the validated document (attachment)
 
 Every user error is a 4xx with ``{"error", "field", "circles", "tangents",
-"segments"}``: the library's own one-line message (the same the command line
-prints) and what it names, so that the page can mark the circles in red.
+"segments", "obstacles"}``: the library's own one-line message (the same the
+command line prints) and what it names, so that the page can mark them in red.
 Bodies are parsed and validated by the library (:mod:`quadwalk.path.io`), not
 by pydantic: the pydantic models here only document the bodies in OpenAPI,
 which keeps one validator and one set of messages for files, command line
@@ -242,12 +242,12 @@ _TOP_FIELD = re.compile(
 )
 
 
-def error_body(message: str, n_circles: int | None = None, closed: bool = False) -> dict:
-    """What ``message`` (one of the library's) names: field, circles, tangents, segments.
+#: build_path's message when a chosen tangent does not exist (it names both circles).
+_NO_TANGENT = re.compile(r"\bno (?:internal |external )?tangent between them\b")
 
-    ``n_circles`` and ``closed`` (of the graph the message is about, when known)
-    let a message about two circles name the tangent between them.
-    """
+
+def error_body(message: str) -> dict:
+    """What ``message`` (one of the library's) names: field, circles, tangents, segments."""
     circles = {int(m) for m in re.findall(r"\bC(\d+)\b", message)}
     segments = list(dict.fromkeys(re.findall(r"\b([AL]\d+)\b", message)))
     tangents: set[int] = set()
@@ -274,12 +274,11 @@ def error_body(message: str, n_circles: int | None = None, closed: bool = False)
         field_name = f"points[{m[1]}]"
     elif m := re.match(r"^obstacle (\d+):", message):
         field_name = f"obstacles[{int(m[1]) - 1}]"
-    if "tangent" in message and len(circles) == 2 and not segments:
+    if _NO_TANGENT.search(message) and len(circles) == 2:
+        # Only consecutive circles have a tangent: Ci -> Ci+1 is tangents[i-1], and the
+        # pair C1, Cn is the one closing the loop, tangents[n-1].
         a, b = sorted(circles)
-        if b == a + 1:
-            tangents.add(a - 1)
-        elif closed and n_circles is not None and (a, b) == (1, n_circles):
-            tangents.add(n_circles - 1)
+        tangents.add(a - 1 if b == a + 1 else b - 1)
     return {
         "error": message,
         "field": field_name,
@@ -288,23 +287,6 @@ def error_body(message: str, n_circles: int | None = None, closed: bool = False)
         "segments": segments,
         "obstacles": sorted({int(k) for k in re.findall(r"\bobstacle (\d+)\b", message)}),
     }
-
-
-def _graph_shape(doc: Any) -> tuple[int | None, bool]:
-    if isinstance(doc, dict):
-        if isinstance(doc.get("graph"), dict):
-            doc = doc["graph"]
-        circles = doc.get("circles")
-        return (len(circles) if isinstance(circles, list) else None), doc.get("closed") is True
-    return None, False
-
-
-class _GraphInputError(InputError):
-    """An InputError about a known graph (so the tangent between two circles can be named)."""
-
-    def __init__(self, message: str, shape: tuple[int | None, bool]) -> None:
-        super().__init__(message)
-        self.shape = shape
 
 
 # ------------------------------------------------------------------ validation
@@ -346,20 +328,14 @@ def _graph(doc: Any):  # -> PathGraph
             raise InputError(
                 f"too many circles: {len(doc['circles'])} (the editor takes at most {MAX_CIRCLES})"
             )
-    try:
-        return path_graph_from_dict(doc)
-    except InputError as e:
-        raise _GraphInputError(str(e), _graph_shape(doc)) from None
+    return path_graph_from_dict(doc)
 
 
 def _path(doc: Any):  # -> (PathGraph, Path)
     from quadwalk.path import build_path
 
     graph = _graph(doc)
-    try:
-        return graph, build_path(graph)
-    except InputError as e:
-        raise _GraphInputError(str(e), _graph_shape(doc)) from None
+    return graph, build_path(graph)
 
 
 def _number(req: dict[str, Any], key: str, default: float, lo: float, hi: float) -> float:
@@ -424,18 +400,9 @@ def walk_spec(req: Any, fields: tuple[str, ...] = WALK_FIELDS) -> WalkSpec:
 def make_walk(spec: WalkSpec):  # -> Animation
     from quadwalk.animate import walk
 
-    try:
-        return walk(
-            spec.graph,
-            speed=spec.speed,
-            gait=spec.gait,
-            fps=WALK_FPS,
-            laps=spec.laps,
-            size=spec.size,
-        )
-    except InputError as e:  # ReachError names the segment: say which circle it is on
-        shape = (len(spec.graph.circles), spec.graph.closed)
-        raise _GraphInputError(str(e), shape) from None
+    return walk(
+        spec.graph, speed=spec.speed, gait=spec.gait, fps=WALK_FPS, laps=spec.laps, size=spec.size
+    )
 
 
 def summary(spec: WalkSpec, anim: Any) -> dict[str, Any]:
@@ -646,12 +613,8 @@ def _example_doc(name: str) -> dict[str, Any]:
     return json.loads(example_file(name).read_text())
 
 
-def _error(status: int, body: dict[str, Any]) -> JSONResponse:
-    return JSONResponse(body, status_code=status)
-
-
 def _plain(status: int, message: str) -> JSONResponse:
-    return _error(status, error_body(message))
+    return JSONResponse(error_body(message), status_code=status)
 
 
 ERRORS: dict[int | str, dict[str, Any]] = {
@@ -710,8 +673,7 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
 
     @app.exception_handler(InputError)
     async def _input_error(request: Request, e: InputError) -> JSONResponse:
-        n, closed = getattr(e, "shape", (None, False))
-        return _error(400, error_body(str(e), n, closed))
+        return _plain(400, str(e))
 
     @app.exception_handler(BodyTooLargeError)
     async def _too_large(request: Request, e: BodyTooLargeError) -> JSONResponse:
