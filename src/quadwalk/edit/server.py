@@ -45,7 +45,7 @@ from collections import OrderedDict
 from collections.abc import AsyncIterator, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from concurrent.futures import wait as futures_wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path as FilePath
 from typing import Any, Literal
@@ -514,7 +514,6 @@ class RenderJob:
     state: str = "queued"
     done: int = 0
     error: str | None = None
-    created: float = field(default_factory=time.monotonic)
 
     def info(self) -> dict[str, Any]:
         return {
@@ -951,7 +950,7 @@ class EditorServer:
     def url(self) -> str:
         """Where a browser on this machine finds the editor."""
         host = self.host
-        if host in ("0.0.0.0", "::"):  # every interface: loopback among them
+        if self.everywhere:  # loopback is among every interface
             host = "127.0.0.1" if host == "0.0.0.0" else "::1"
         shown = f"[{host}]" if ":" in host else host
         return f"http://{shown}:{self.port}/"
