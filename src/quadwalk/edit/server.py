@@ -32,6 +32,7 @@ and HTTP.
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import logging
 import math
@@ -804,13 +805,11 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
         return await run_in_threadpool(lambda: summary(spec, make_walk(spec)))
 
     def bvh_of(spec: WalkSpec) -> bytes:
-        from quadwalk.export.bvh import export_bvh
+        from quadwalk.export.bvh import write_bvh
 
-        anim = make_walk(spec)
-        with tempfile.TemporaryDirectory(dir=folder.name) as tmp:
-            out = FilePath(tmp) / "walk.bvh"
-            export_bvh(anim, out)
-            return out.read_bytes()
+        buf = io.StringIO()
+        write_bvh(make_walk(spec), buf)
+        return buf.getvalue().encode()
 
     @app.post(
         "/api/bvh",

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from typing import IO
 
 import numpy as np
 from numpy.typing import NDArray
@@ -133,6 +134,26 @@ def bvh_motion(anim: Animation, *, units: str = "m", up: str = "z") -> NDArray[n
     return np.concatenate(cols, axis=1)
 
 
+def write_bvh(anim: Animation, f: IO[str], *, units: str = "m", up: str = "z") -> None:
+    """Write the skeleton motion of ``anim`` as BVH text to the open stream ``f``.
+
+    Parameters as :func:`export_bvh`; nothing is written when they are invalid.
+    """
+    if units not in UNITS:
+        raise InputError(f"units must be one of {', '.join(UNITS)}, got {units!r}")
+    if up not in _UP:
+        raise InputError(f"up must be one of {', '.join(_UP)}, got {up!r}")
+    if anim.n_frames < 1:
+        raise InputError("the animation has no frames")
+    if not (np.isfinite(anim.fps) and anim.fps > 0):
+        raise InputError(f"the animation's fps must be positive, got {anim.fps}")
+    head = bvh_text_hierarchy(anim, units=units, up=up)
+    motion = bvh_motion(anim, units=units, up=up)
+    f.write(head)
+    f.write(f"MOTION\nFrames: {anim.n_frames}\nFrame Time: {1.0 / anim.fps:.8f}\n")
+    np.savetxt(f, motion, fmt="%.6f", delimiter=" ")
+
+
 def export_bvh(
     anim: Animation, out: str | os.PathLike[str], *, units: str = "m", up: str = "z"
 ) -> None:
@@ -148,17 +169,5 @@ def export_bvh(
     up : {"z", "y"}
         The file's up axis; see the module docstring.
     """
-    if units not in UNITS:
-        raise InputError(f"units must be one of {', '.join(UNITS)}, got {units!r}")
-    if up not in _UP:
-        raise InputError(f"up must be one of {', '.join(_UP)}, got {up!r}")
-    if anim.n_frames < 1:
-        raise InputError("the animation has no frames")
-    if not (np.isfinite(anim.fps) and anim.fps > 0):
-        raise InputError(f"the animation's fps must be positive, got {anim.fps}")
-    head = bvh_text_hierarchy(anim, units=units, up=up)
-    motion = bvh_motion(anim, units=units, up=up)
-    with atomic_write(out, "w") as f:
-        f.write(head)
-        f.write(f"MOTION\nFrames: {anim.n_frames}\nFrame Time: {1.0 / anim.fps:.8f}\n")
-        np.savetxt(f, motion, fmt="%.6f", delimiter=" ")
+    with atomic_write(out, "w") as f:  # an invalid argument leaves ``out`` as it was
+        write_bvh(anim, f, units=units, up=up)
