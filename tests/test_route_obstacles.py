@@ -215,7 +215,8 @@ def test_a_waypoint_inside_an_obstacle_is_named() -> None:
     obstacles = obstacles_from_json([{"center": [3, 0], "radius": 1}])
     with pytest.raises(InputError, match=r"--via #2 \(3.2, 0.1\) is inside obstacle 1"):
         plan_route([0, 0, 0], [8, 0, 0], 0.5, via=[[1.5, 2.0], [3.2, 0.1]], obstacles=obstacles)
-    with pytest.raises(InputError, match=r"--via #1 is the same point as --start"):
+    same = r"--start and --via #1 coincide: nothing to route between"
+    with pytest.raises(InputError, match=same):
         plan_route([0, 0, 0], [8, 0, 0], 0.5, via=[[0, 0]], obstacles=obstacles)
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadwalk.path.geometry import directed_tangents
-from quadwalk.path.graph import Circle, PathGraph
+from quadwalk.path.graph import Circle, PathGraph, build_path
 
 TWO_PI = 2.0 * math.pi
 #: Sweeps within this of a full turn cannot be one path graph arc.
@@ -148,14 +148,12 @@ def turns_of_graph(graph: PathGraph) -> tuple[list[Turn], float, float]:
     start_angle, end_angle : float
         Radians ccw from +x on the first and the last circle.
     """
-    from quadwalk.path.graph import build_path
-
     if graph.closed:
         raise ValueError("turns_of_graph takes an open path graph")
     path = build_path(graph)
     sweeps = np.zeros(len(graph.circles))
     arcs = np.flatnonzero(path.is_arc)
-    sweeps[path.circle[arcs]] = np.abs(path.length[arcs] / path.radius[arcs])
+    sweeps[path.circle[arcs]] = np.abs(path.sweep[arcs])
     turns = [
         Turn(c.center, c.radius, c.sense, float(w))
         for c, w in zip(graph.circles, sweeps, strict=True)

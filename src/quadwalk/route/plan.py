@@ -15,7 +15,7 @@ from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.route.chain import Turn, chain_to_graph, turns_of_graph
 from quadwalk.route.dubins import WORDS, dubins_path_graph, shortest_dubins
 from quadwalk.route.obstacles import Obstacles, route_around_obstacles
-from quadwalk.route.waypoints import corner_route, waypoint_route
+from quadwalk.route.waypoints import check_points, corner_route, waypoint_route
 
 
 def parse_point(text: str, name: str, *, heading: bool | None) -> tuple[float, ...]:
@@ -187,12 +187,8 @@ def _via_around_obstacles(
     among the obstacles between two poses, and the legs join on one circle or
     on two circles touching at the waypoint.
     """
-    pts = np.vstack([start[:2], V, goal[:2]])
     names = ["--start", *[f"--via #{i}" for i in range(1, len(V) + 1)], "--goal"]
-    same = np.flatnonzero(np.linalg.norm(np.diff(pts, axis=0), axis=1) == 0)
-    if same.size:
-        k = int(same[0])
-        raise InputError(f"{names[k + 1]} is the same point as {names[k]}: nothing to route")
+    pts = check_points(np.vstack([start[:2], V, goal[:2]]), names)
     h = via_headings(pts)
     poses = [tuple(start), *[(x, y, a) for (x, y), a in zip(V, h, strict=True)], tuple(goal)]
     turns: list[Turn] = []

@@ -164,7 +164,8 @@ def _route_length(P: NDArray, headings: NDArray, rho: float) -> float:
     return float(shortest_dubins(start, goal, rho).length.sum())
 
 
-def _check_points(points: Sequence[Sequence[float]], names: Sequence[str]) -> NDArray:
+def check_points(points: Sequence[Sequence[float]], names: Sequence[str]) -> NDArray:
+    """``points`` as an array, shape (n, 2); InputError naming a non-finite or repeated point."""
     P = np.asarray(points, dtype=float)
     for name, p in zip(names, P, strict=True):
         if not np.all(np.isfinite(p)):
@@ -220,7 +221,7 @@ def waypoint_route(
     for name, pose in (("start", start), ("goal", goal)):
         if not np.all(np.isfinite(pose)):
             raise InputError(f"{name}: pose must be finite numbers, got {list(pose)}")
-    P = _check_points(np.vstack([start[:2], V, goal[:2]]), _point_names(len(V)))
+    P = check_points(np.vstack([start[:2], V, goal[:2]]), _point_names(len(V)))
     headings, length = optimal_headings(P, start[2], goal[2], radius, n_headings=n_headings)
     turns: list[Turn] = []
     a0 = a1 = 0.0
@@ -293,7 +294,7 @@ def corner_route(
     _check_radius(radius)
     P = np.asarray(points, dtype=float).reshape(-1, 2)
     names = _point_names(len(P) - 2)
-    P = _check_points(P, names)
+    P = check_points(P, names)
     corners = _corner_circles(P, radius, names)
     first = P[1] - P[0]
     last = P[-1] - P[-2]
