@@ -655,6 +655,7 @@ def test_route_through_points_is_a_path_graph_the_dog_walks(client: TestClient) 
     assert r.status_code == 200, r.content
     got = r.json()
     assert got["mode"] == "waypoints"
+    assert got["path"] == client.post("/api/path", json=got["graph"]).json()  # segments to draw
     # the same route as the library's, headings towards the next point by default
     plan = plan_route((0, 0, math.atan2(2, 5)), (10, 0, math.atan2(-2, 5)), 1.0, via=[pts[1]])
     assert got["length"] == pytest.approx(plan.length, rel=1e-9)

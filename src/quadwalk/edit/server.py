@@ -170,13 +170,6 @@ class RouteRequest(BaseModel):
     )
 
 
-class RouteInfo(BaseModel):
-    graph: dict[str, Any] = Field(description="the generated path graph document")
-    length: float = Field(description="metres")
-    mode: Literal["dubins", "waypoints", "corners", "obstacles"]
-    detail: str
-
-
 class ApiError(BaseModel):
     """Every 4xx (and, for a bug, the 500) answer."""
 
@@ -200,6 +193,14 @@ class PathInfo(BaseModel):
         description="every common tangent of consecutive circles: [[x0, y0], [x1, y1]]"
     )
     senses: list[Literal["cw", "ccw"]]
+
+
+class RouteInfo(BaseModel):
+    graph: dict[str, Any] = Field(description="the generated path graph document")
+    length: float = Field(description="metres")
+    mode: Literal["dubins", "waypoints", "corners", "obstacles"]
+    detail: str
+    path: PathInfo = Field(description="the graph's segments, as POST /api/path answers")
 
 
 class CheckSummary(BaseModel):
@@ -337,6 +338,22 @@ def _path(doc: Any):  # -> (PathGraph, Path)
 
     graph = _graph(doc)
     return graph, build_path(graph)
+
+
+def path_info(doc: Any) -> dict[str, Any]:
+    """The answer of ``POST /api/path`` for a graph document (see :class:`PathInfo`)."""
+    from quadwalk.cli import path_segments_json
+    from quadwalk.path.graph import SENSE_NAMES
+    from quadwalk.render.plots import candidate_tangents
+
+    graph, path = _path(doc)
+    return {
+        "length": float(path.total_length),
+        "closed": graph.closed,
+        "segments": path_segments_json(path),
+        "candidate_tangents": candidate_tangents(graph).tolist(),
+        "senses": [SENSE_NAMES[c.sense] for c in graph.circles],
+    }
 
 
 def _number(req: dict[str, Any], key: str, default: float, lo: float, hi: float) -> float:
@@ -496,8 +513,13 @@ def route_doc(req: Any) -> dict[str, Any]:
     except InputError as e:  # the planner speaks the command line's words: speak the API's
         raise InputError(_api_words(str(e), len(points))) from None
     doc = path_graph_to_dict(plan.graph)
-    _path(doc)  # the document round-trips: what the page loads next is valid
-    return {"graph": doc, "length": float(plan.length), "mode": plan.mode, "detail": plan.detail}
+    return {
+        "graph": doc,
+        "length": float(plan.length),
+        "mode": plan.mode,
+        "detail": plan.detail,
+        "path": path_info(doc),  # built from the document: what the page loads is valid
+    }
 
 
 # ------------------------------------------------------------------ render jobs
@@ -734,20 +756,6 @@ def create_app(initial: dict[str, Any] | None = None, *, max_body: int = MAX_BOD
     @app.get("/api/example/{name}", summary="A bundled example graph", responses=NOT_FOUND)
     async def example(name: str) -> dict[str, Any]:
         return _example_doc(name)
-
-    def path_info(doc: Any) -> dict[str, Any]:
-        from quadwalk.cli import path_segments_json
-        from quadwalk.path.graph import SENSE_NAMES
-        from quadwalk.render.plots import candidate_tangents
-
-        graph, path = _path(doc)
-        return {
-            "length": float(path.total_length),
-            "closed": graph.closed,
-            "segments": path_segments_json(path),
-            "candidate_tangents": candidate_tangents(graph).tolist(),
-            "senses": [SENSE_NAMES[c.sense] for c in graph.circles],
-        }
 
     @app.post(
         "/api/path",

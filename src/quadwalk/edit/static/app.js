@@ -54,7 +54,7 @@ const route = (editor.route = {
   minRadius: 1.0,
   corners: false, // keep the polyline and round its corners (else: the shortest route)
   selected: null, // index of the clicked point: Del removes it (else the last one)
-  preview: null, // the /api/route answer for the points as they are, plus its /api/path as `path`
+  preview: null, // the /api/route answer for the points as they are (its segments in `path`)
   stale: false, // the preview drawn is of earlier points (a newer one is coming)
   result: null, // the /api/route answer "Make path" loaded last
   error: null, // the message of the last failed route request, null once one succeeds
@@ -1084,10 +1084,9 @@ async function previewRoute() {
   route.busy = true;
   renderStatus();
   try {
-    const res = await api("/api/route", routeBody(), { signal: ctl.signal });
-    const path = await api("/api/path", res.graph, { signal: ctl.signal }); // the segments to draw
+    const res = await api("/api/route", routeBody(), { signal: ctl.signal }); // with its segments
     if (seq !== routeSeq) return;
-    route.preview = { ...res, path };
+    route.preview = res;
   } catch (e) {
     if (e.name === "AbortError" || seq !== routeSeq) return;
     route.preview = null;
