@@ -12,3 +12,14 @@ class QuadwalkError(Exception):
 
 class InputError(QuadwalkError, ValueError):
     """Invalid user input: a file, a field, a value. The message is for people."""
+
+
+class WorkLimitError(InputError):
+    """A request that would take more work (time, memory, disk) than the documented limit.
+
+    The message names the limit and the value; the HTTP API answers it 422.
+    """
+
+
+class CancelledError(QuadwalkError):
+    """Work stopped on purpose before it finished (the server is stopping, say)."""
