@@ -24,6 +24,9 @@ from quadwalk.edit.server import create_app, make_server, summary, walk_spec
 from quadwalk.export.gltf import gltf_document
 from quadwalk.export.mesh import dog_mesh
 
+#: The test client's base URL: the editor answers only loopback host names.
+LOCAL = "http://127.0.0.1"
+
 N = 30
 
 
@@ -54,7 +57,7 @@ def timed(fn: Callable[[], object]) -> float:
 
 def main() -> None:
     docs = edits(N + 1)
-    client = TestClient(create_app())
+    client = TestClient(create_app(), base_url=LOCAL)
     client.post("/api/walk", json={"graph": docs[-1]})  # imports, the mesh, first-call costs
 
     path_ms, walk_ms, both_ms = [], [], []

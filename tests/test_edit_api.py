@@ -33,6 +33,9 @@ from quadwalk.edit.server import (
 from quadwalk.errors import InputError
 from quadwalk.path import build_path, path_graph_from_dict
 
+#: The test client's base URL: the editor answers only loopback host names.
+LOCAL = "http://127.0.0.1"
+
 
 def fig2() -> dict:
     return json.loads(example_file("fig2").read_text())
@@ -47,7 +50,7 @@ def short_open() -> dict:
 @pytest.fixture(scope="module")
 def client() -> TestClient:
     # Server errors come back as responses (never raised) so that a 500 fails an assertion.
-    return TestClient(create_app(), raise_server_exceptions=False)
+    return TestClient(create_app(), base_url=LOCAL, raise_server_exceptions=False)
 
 
 def tight_fig2() -> dict:
@@ -116,7 +119,7 @@ def test_initial_is_fig2_or_the_file(client: TestClient, tmp_path) -> None:
     f = tmp_path / "mine.json"
     doc = json.loads(example_file("open").read_text())
     f.write_text(json.dumps(doc))
-    c = TestClient(create_app(load_initial(f)))
+    c = TestClient(create_app(load_initial(f)), base_url=LOCAL)
     assert c.get("/api/initial").json() == doc
     assert c.get("/api/examples").json()["initial"] is None
 
@@ -189,7 +192,7 @@ def test_too_many_circles(client: TestClient) -> None:
 
 
 def test_body_size_limit() -> None:
-    c = TestClient(create_app(max_body=2000))
+    c = TestClient(create_app(max_body=2000), base_url=LOCAL)
     assert c.post("/api/path", json=fig2()).status_code == 200  # fig2 fits
     big = fig2() | {"name": "x" * 5000}
     msg = error_of(c.post("/api/path", json=big), 413)
@@ -425,7 +428,7 @@ def test_bvh_is_the_walk_as_a_download(client: TestClient) -> None:
     frames = int(text.split("Frames:")[1].split()[0])
     check = client.post("/api/check", json={"graph": short_open(), "gait": "trot", "speed": 1.5})
     assert frames == check.json()["frames"]
-    tmp = FilePath(client.app.state.folder.name) / "read-back.bvh"
+    tmp = client.app.state.folder_path / "read-back.bvh"
     tmp.write_text(text)
     try:
         root = bvhio.readAsHierarchy(str(tmp))
@@ -451,8 +454,8 @@ def wait_for(client: TestClient, url: str, timeout: float = 120) -> dict:
 
 
 def test_render_makes_an_mp4_in_the_servers_own_folder() -> None:
-    with TestClient(create_app(), raise_server_exceptions=False) as c:
-        folder = FilePath(c.app.state.folder.name)
+    with TestClient(create_app(), base_url=LOCAL, raise_server_exceptions=False) as c:
+        folder = c.app.state.folder_path
         req = {"graph": short_open(), "width": 160, "height": 96, "camera": "chase"}
         r = c.post("/api/render", json=req)
         assert r.status_code == 202, r.content
@@ -468,8 +471,10 @@ def test_render_makes_an_mp4_in_the_servers_own_folder() -> None:
         assert v.status_code == 200 and v.headers["content-type"] == "video/mp4"
         assert v.headers["content-disposition"] == 'attachment; filename="walk.mp4"'
         assert v.content[4:8] == b"ftyp" and len(v.content) > 5000
-        files = list(folder.iterdir())
-        assert [f.name for f in files] == [f"{job['id']}.mp4"]  # nothing else, nowhere else
+        assert list(folder.iterdir()) == []  # fetched once, then deleted: nothing else anywhere
+        gone = c.get(done["url"])
+        assert gone.status_code == 410 and "render it again" in gone.json()["error"]
+        assert c.get(job["status_url"]).json()["state"] == "expired"
     assert not folder.exists()  # the server cleans its folder when it stops
 
 
@@ -785,8 +790,8 @@ def test_route_obstacle_errors(client: TestClient, extra, message, field, named)
 
 
 def test_stopping_the_server_ends_a_running_render_at_once() -> None:
-    with TestClient(create_app(), raise_server_exceptions=False) as c:
-        folder = FilePath(c.app.state.folder.name)
+    with TestClient(create_app(), base_url=LOCAL, raise_server_exceptions=False) as c:
+        folder = c.app.state.folder_path
         jobs = c.app.state.jobs
         r = c.post("/api/render", json={"graph": fig2(), "width": 320, "height": 180})
         assert r.status_code == 202

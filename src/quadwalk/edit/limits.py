@@ -1,0 +1,59 @@
+"""Every bound the editor server keeps, in one place: bodies, walks, renders, routes.
+
+Each is a module constant so that the docs, the OpenAPI schema and the checks
+quote the same number; :class:`ServerLimits` carries the ones a test or an
+embedding application may want to set per app.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 8000
+#: Largest request body accepted, bytes (a graph of a few hundred circles fits easily).
+MAX_BODY = 256 * 1024
+#: Most circles in one graph.
+MAX_CIRCLES = 200
+#: Frame rate of the walk the editor plays and exports.
+WALK_FPS = 30.0
+#: Longest walk the editor makes, seconds of animation.
+MAX_WALK_SECONDS = 600.0
+#: Longest walk the editor renders to MP4, seconds of animation.
+MAX_RENDER_SECONDS = 300.0
+#: Render jobs remembered (finished ones beyond this are forgotten and their files deleted).
+MAX_JOBS = 8
+#: Render jobs waiting behind the running one; past this a render request gets 429.
+MAX_QUEUED_RENDERS = 2
+#: Bytes of video the server's folder may hold (finished and in progress).
+MAX_RENDER_DISK = 512 * 1024**2
+#: Seconds a finished video is kept for its download; it is deleted once fetched.
+RENDER_KEEP_SECONDS = 600.0
+#: Wall-clock seconds one route request may plan before it is refused (422).
+ROUTE_SECONDS = 5.0
+#: Seconds a stopping server waits for requests still running before it drops them.
+SHUTDOWN_GRACE_SECONDS = 1.0
+#: Most obstacles of one route request.
+MAX_OBSTACLES = 200
+#: Most points of one route request.
+MAX_ROUTE_POINTS = 50
+GAITS = ("walk", "trot", "pace")
+CAMERAS = ("follow", "chase", "top", "fixed")
+EXAMPLES = ("fig2", "figure8", "open")
+WALK_FIELDS = ("graph", "speed", "gait", "size", "laps")
+RENDER_FIELDS = (*WALK_FIELDS, "width", "height", "camera")
+ROUTE_FIELDS = (
+    "points", "min_radius", "corners", "start_heading", "goal_heading", "obstacles", "margin",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ServerLimits:
+    """The per-app bounds (defaults: the module constants above)."""
+
+    max_body: int = MAX_BODY
+    max_queued_renders: int = MAX_QUEUED_RENDERS
+    max_render_disk: int = MAX_RENDER_DISK
+    render_keep_seconds: float = RENDER_KEEP_SECONDS
+    route_seconds: float = ROUTE_SECONDS
+    max_jobs: int = MAX_JOBS

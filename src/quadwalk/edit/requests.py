@@ -1,0 +1,315 @@
+"""The editor API's request bodies: read, validate, and turn into library calls.
+
+A body is read with a size limit, decoded as strict JSON (no NaN, no
+Infinity, no integer the float range cannot hold), and validated by the
+library's own parsers, so that a bad body is a 4xx naming the field and never
+a 500. Every number goes through :func:`number_field`, whatever its size.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+from starlette.requests import Request
+
+from quadwalk.edit.errors import BodyTooLargeError
+from quadwalk.edit.limits import (
+    CAMERAS,
+    GAITS,
+    MAX_CIRCLES,
+    MAX_OBSTACLES,
+    MAX_RENDER_SECONDS,
+    MAX_ROUTE_POINTS,
+    MAX_WALK_SECONDS,
+    RENDER_FIELDS,
+    ROUTE_FIELDS,
+    WALK_FIELDS,
+    WALK_FPS,
+)
+from quadwalk.errors import InputError
+
+
+def shown(v: Any) -> str:
+    """``v`` for a message, short whatever it is (a 400-digit integer is not printed)."""
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**15:
+        return f"an integer of {len(str(abs(v)))} digits"
+    text = json.dumps(v)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def number_field(value: Any, key: str, lo: float, hi: float) -> float:
+    """``value`` as a float in ``[lo, hi]``, or an InputError naming ``key``.
+
+    Booleans, strings, non-finite values and integers of any size outside the
+    range are refused without converting them first (``float(10**400)``
+    overflows).
+    """
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    if ok and isinstance(value, int) and not -1e300 < value < 1e300:  # compared as ints
+        ok = False
+    if not ok or not math.isfinite(value):
+        raise InputError(f"{key!r} must be a number between {lo:g} and {hi:g}, got {shown(value)}")
+    if not lo <= value <= hi:
+        raise InputError(f"{key!r} must be between {lo:g} and {hi:g}, got {float(value):g}")
+    return float(value)
+
+
+async def read_json(request: Request, limit: int) -> Any:
+    """The request's JSON body, or InputError / BodyTooLargeError naming what is wrong."""
+    declared = request.headers.get("content-length")
+    if declared is not None and declared.isdigit() and int(declared) > limit:
+        raise BodyTooLargeError(int(declared), limit)
+    chunks, total = [], 0
+    async for chunk in request.stream():  # a lying or missing length is caught here
+        total += len(chunk)
+        if total > limit:
+            raise BodyTooLargeError(None, limit)
+        chunks.append(chunk)
+    raw = b"".join(chunks)
+    if not raw.strip():
+        raise InputError("empty request body: expected a JSON object")
+    try:
+        return json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
+    except UnicodeDecodeError:
+        raise InputError("request body is not UTF-8 text") from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"invalid JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
+    except RecursionError:
+        raise InputError("invalid JSON: nested too deeply") from None
+    except InputError:
+        raise
+    except ValueError:  # an integer literal of more digits than Python converts (4300)
+        raise InputError("invalid JSON: an integer with too many digits") from None
+
+
+def _no_constant(name: str) -> Any:
+    raise InputError(f"invalid JSON: {name} is not a JSON number")
+
+
+def _graph(doc: Any):  # -> PathGraph
+    from quadwalk.path import path_graph_from_dict
+
+    if isinstance(doc, dict) and isinstance(doc.get("circles"), list):
+        if len(doc["circles"]) > MAX_CIRCLES:
+            raise InputError(
+                f"too many circles: {len(doc['circles'])} (the editor takes at most {MAX_CIRCLES})"
+            )
+    return path_graph_from_dict(doc)
+
+
+def _path(doc: Any):  # -> (PathGraph, Path)
+    from quadwalk.path import build_path
+
+    graph = _graph(doc)
+    return graph, build_path(graph)
+
+
+def path_info(doc: Any) -> dict[str, Any]:
+    """The answer of ``POST /api/path`` for a graph document (see :class:`PathInfo`)."""
+    from quadwalk.cli import path_segments_json
+    from quadwalk.path.graph import SENSE_NAMES
+    from quadwalk.render.plots import candidate_tangents
+
+    graph, path = _path(doc)
+    return {
+        "length": float(path.total_length),
+        "closed": graph.closed,
+        "segments": path_segments_json(path),
+        "candidate_tangents": candidate_tangents(graph).tolist(),
+        "senses": [SENSE_NAMES[c.sense] for c in graph.circles],
+    }
+
+
+def _choice(req: dict[str, Any], key: str, default: str, options: tuple[str, ...]) -> str:
+    v = req.get(key, default)
+    if not isinstance(v, str) or v not in options:
+        raise InputError(f"{key!r} must be one of {', '.join(options)}, got {shown(v)}")
+    return v
+
+
+@dataclass(frozen=True)
+class WalkSpec:
+    """A validated walk request."""
+
+    graph: Any  # PathGraph
+    path: Any  # Path
+    speed: float
+    gait: str
+    size: float
+    laps: float
+
+    @property
+    def duration(self) -> float:
+        """Seconds of walking asked for (before any standing start and stop)."""
+        return self.path.total_length * self.laps / self.speed
+
+
+def walk_spec(req: Any, fields: tuple[str, ...] = WALK_FIELDS) -> WalkSpec:
+    """Validate a walk request body (InputError naming the field otherwise)."""
+    if not isinstance(req, dict):
+        raise InputError('expected a JSON object {"graph": {...}, "speed", "gait", "size", "laps"}')
+    unknown = sorted(set(req) - set(fields))
+    if unknown:
+        raise InputError(f"unknown field {unknown[0]!r} (known: {', '.join(sorted(fields))})")
+    if "graph" not in req:
+        raise InputError("missing field 'graph' (the path graph document)")
+    graph, path = _path(req["graph"])
+    speed = number_field(req.get("speed", 1.0), "speed", 0.05, 10.0)
+    size = number_field(req.get("size", 1.0), "size", 0.2, 5.0)
+    laps = number_field(req.get("laps", 1.0), "laps", 0.05, 50.0)
+    if not graph.closed:
+        laps = 1.0  # an open path is walked once; the page may still send its laps control
+    gait = _choice(req, "gait", "walk", GAITS)
+    spec = WalkSpec(graph, path, speed, gait, size, laps)
+    if spec.duration > MAX_WALK_SECONDS:
+        raise InputError(
+            f"the walk is {path.total_length * laps:.0f} m long: at {speed:g} m/s it takes "
+            f"{spec.duration / 60:.0f} min; the editor walks at most "
+            f"{MAX_WALK_SECONDS / 60:.0f} min"
+        )
+    return spec
+
+
+def make_walk(spec: WalkSpec):  # -> Animation
+    from quadwalk.animate import walk
+
+    return walk(
+        spec.graph, speed=spec.speed, gait=spec.gait, fps=WALK_FPS, laps=spec.laps, size=spec.size
+    )
+
+
+def summary(spec: WalkSpec, anim: Any) -> dict[str, Any]:
+    from quadwalk.metrics import check
+
+    return {
+        "frames": int(anim.n_frames),
+        "fps": float(anim.fps),
+        "duration": float(anim.time[-1] - anim.time[0]),
+        "length": float(spec.path.total_length),
+        "speed": spec.speed,
+        "gait": spec.gait,
+        "size": spec.size,
+        "laps": spec.laps,
+        "report": check(anim).to_dict(),
+    }
+
+
+def _api_words(message: str, n: int) -> str:
+    """A route planner's message, which names command-line options, in the API's field names."""
+    last = f"points[{n - 1}]"
+    msg = re.sub(r"--via #(\d+)|\bvia (\d+)\b", lambda m: f"points[{m[1] or m[2]}]", message)
+    msg = msg.replace("--start", "points[0]").replace("--goal", last)
+    msg = re.sub(r"^start\b", "points[0]", msg)
+    msg = re.sub(r"^goal\b", last, msg)
+    msg = msg.replace("from start to goal", f"from points[0] to {last}")
+    msg = msg.replace("from the start", "from points[0]")
+    msg = msg.replace("move start or goal", "move the points")
+    msg = msg.replace("--clearance or --half-width", "margin")
+    for flag in ("min-radius", "obstacles", "corners"):
+        msg = msg.replace(f"--{flag}", flag.replace("-", "_"))
+    return msg
+
+
+def route_doc(
+    req: Any, *, cancel: threading.Event | None = None, deadline: float | None = None
+) -> dict[str, Any]:
+    """Validate a route request and generate its path graph (see :class:`RouteRequest`)."""
+    from quadwalk.path import path_graph_to_dict
+    from quadwalk.route.plan import plan_route
+
+    if not isinstance(req, dict):
+        raise InputError('expected a JSON object {"points": [[x, y], ...], "min_radius", ...}')
+    unknown = sorted(set(req) - set(ROUTE_FIELDS))
+    if unknown:
+        raise InputError(f"unknown field {unknown[0]!r} (known: {', '.join(sorted(ROUTE_FIELDS))})")
+    pts = req.get("points")
+    if not isinstance(pts, list) or not 2 <= len(pts) <= MAX_ROUTE_POINTS:
+        raise InputError(
+            f"'points' must be a list of 2 to {MAX_ROUTE_POINTS} points [x, y] "
+            "(start, waypoints..., goal)"
+        )
+    points = []
+    for i, p in enumerate(pts):
+        if not isinstance(p, list) or len(p) != 2:
+            raise InputError(f"points[{i}] must be [x, y] in metres, got {shown(p)}")
+        x, y = (number_field(v, f"points[{i}]", -1e6, 1e6) for v in p)
+        points.append((x, y))
+    for i in range(1, len(points)):
+        if points[i] == points[i - 1]:
+            raise InputError(f"points[{i}] repeats points[{i - 1}]: nothing to route between them")
+    radius = number_field(req.get("min_radius", 1.0), "min_radius", 1e-3, 100.0)
+    corners = req.get("corners", False)
+    if not isinstance(corners, bool):
+        raise InputError(f"'corners' must be true or false, got {json.dumps(corners)}")
+    headings = []
+    for key, (a, b) in (("start_heading", points[:2]), ("goal_heading", points[-2:])):
+        if req.get(key) is None:
+            headings.append(math.atan2(b[1] - a[1], b[0] - a[0]))
+        else:
+            headings.append(math.radians(number_field(req[key], key, -1e6, 1e6)))
+    obstacles = None
+    if req.get("obstacles") is not None:
+        from quadwalk.route.obstacles import obstacles_from_json
+
+        if isinstance(req["obstacles"], list) and len(req["obstacles"]) > MAX_OBSTACLES:
+            raise InputError(
+                f"too many obstacles: {len(req['obstacles'])} (at most {MAX_OBSTACLES})"
+            )
+        if req["obstacles"]:
+            obstacles = obstacles_from_json(req["obstacles"])
+    margin = 0.2 if req.get("margin") is None else number_field(req["margin"], "margin", 0.0, 10.0)
+    start, goal = (*points[0], headings[0]), (*points[-1], headings[1])
+    try:
+        plan = plan_route(
+            start, goal, radius, via=points[1:-1], corners=corners, obstacles=obstacles,
+            margin=margin, cancel=cancel, deadline=deadline,
+        )  # fmt: skip
+    except InputError as e:  # the planner speaks the command line's words: speak the API's
+        raise InputError(_api_words(str(e), len(points))) from None
+    doc = path_graph_to_dict(plan.graph)
+    return {
+        "graph": doc,
+        "length": float(plan.length),
+        "mode": plan.mode,
+        "detail": plan.detail,
+        "path": path_info(doc),  # built from the document: what the page loads is valid
+    }
+
+
+@dataclass(frozen=True)
+class RenderSpec:
+    """A validated render request: the walk, the video's size in pixels and the camera."""
+
+    walk: WalkSpec
+    size: tuple[int, int]
+    camera: str
+
+    @property
+    def frames(self) -> int:
+        """Frames the video will have (the walk's seconds at the editor's frame rate)."""
+        return int(self.walk.duration * WALK_FPS) + 1
+
+
+def render_spec(req: Any) -> RenderSpec:
+    """Validate a render request body (InputError naming the field otherwise)."""
+    spec = walk_spec(req, RENDER_FIELDS)
+    width, height = (
+        number_field(req.get(k, d), k, lo, hi)
+        for k, d, lo, hi in (("width", 640, 64, 1920), ("height", 360, 64, 1080))
+    )
+    if not (width.is_integer() and height.is_integer()):
+        raise InputError("'width' and 'height' must be whole numbers of pixels")
+    if width % 2 or height % 2:
+        raise InputError(f"MP4 needs an even 'width' and 'height', got {width:g}x{height:g}")
+    camera = _choice(req, "camera", "follow", CAMERAS)
+    if spec.duration > MAX_RENDER_SECONDS:
+        raise InputError(
+            f"the walk takes {spec.duration:.0f} s: the editor renders at most "
+            f"{MAX_RENDER_SECONDS:.0f} s (fewer laps or a faster walk)"
+        )
+    return RenderSpec(spec, (int(width), int(height)), camera)

@@ -1,0 +1,144 @@
+"""The editor API's documented bodies (pydantic models used by OpenAPI only).
+
+The library validates every body itself (:mod:`quadwalk.edit.requests`), so
+files, command line and HTTP share one validator and one set of messages;
+these models describe the bodies for ``/docs`` and ``/openapi.json``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from quadwalk.edit.limits import MAX_CIRCLES
+
+
+class CircleDoc(BaseModel):
+    """One circle of the path graph."""
+
+    model_config = ConfigDict(extra="forbid")
+    center: tuple[float, float] = Field(description="centre (x, y) on the ground, metres")
+    radius: float = Field(gt=0, description="metres")
+    sense: Literal["cw", "ccw"] | None = Field(
+        None, description="travel sense; optional when 'tangents' is given"
+    )
+
+
+class GraphDoc(BaseModel):
+    """A path graph document: the JSON format of ``quadwalk path``."""
+
+    model_config = ConfigDict(extra="forbid")
+    name: str | None = None
+    circles: list[CircleDoc] = Field(min_length=2, max_length=MAX_CIRCLES)
+    tangents: list[Literal["external", "internal"]] | None = Field(
+        None, description="kind of the tangent leaving each circle (n-1 open, n closed)"
+    )
+    first_sense: Literal["cw", "ccw"] | None = Field(None, description="sense of C1")
+    closed: bool = False
+    start_angle: float | None = Field(None, description="open graphs: degrees on C1")
+    end_angle: float | None = Field(None, description="open graphs: degrees on Cn")
+
+
+class WalkRequest(BaseModel):
+    """Which dog walks which graph, and how."""
+
+    model_config = ConfigDict(extra="forbid")
+    graph: GraphDoc
+    speed: float = Field(1.0, ge=0.05, le=10.0, description="m/s")
+    gait: Literal["walk", "trot", "pace"] = "walk"
+    size: float = Field(1.0, ge=0.2, le=5.0, description="1 = Labrador, withers 0.57 m")
+    laps: float = Field(1.0, ge=0.05, le=50.0, description="closed graphs only; else ignored")
+
+
+class RenderRequest(WalkRequest):
+    """A walk request and the video wanted."""
+
+    width: int = Field(640, ge=64, le=1920, multiple_of=2, description="pixels")
+    height: int = Field(360, ge=64, le=1080, multiple_of=2, description="pixels")
+    camera: Literal["follow", "chase", "top", "fixed"] = "follow"
+
+
+class RouteRequest(BaseModel):
+    """Points to route through, start to goal (the paper's open problem: path generation)."""
+
+    model_config = ConfigDict(extra="forbid")
+    points: list[tuple[float, float]] = Field(
+        min_length=2, max_length=50, description="start, waypoints..., goal; metres"
+    )
+    min_radius: float = Field(1.0, ge=1e-3, le=100, description="smallest turning radius, metres")
+    corners: bool = Field(
+        False, description="keep the polyline and round its corners, instead of the shortest route"
+    )
+    start_heading: float | None = Field(
+        None, description="degrees ccw from +x; default: towards the second point"
+    )
+    goal_heading: float | None = Field(
+        None, description="degrees; default: the direction from the last-but-one point"
+    )
+    obstacles: list[dict[str, Any]] | None = Field(
+        None,
+        description="circles {'center': [x, y], 'radius': r} and polygons "
+        "{'polygon': [[x, y], ...]} to route around (the format of `quadwalk route --obstacles`)",
+    )
+    margin: float = Field(
+        0.2, ge=0, le=10, description="dog half-width plus clearance kept from obstacles, metres"
+    )
+
+
+class ApiError(BaseModel):
+    """Every 4xx (and, for a bug, the 500) answer."""
+
+    error: str = Field(description="one line, naming the circle, field or value and why")
+    field: str | None = Field(None, description="e.g. 'circles[2].radius', 'tangents[1]'")
+    circles: list[int] = Field(default_factory=list, description="circles named, 1-based (C3 = 3)")
+    tangents: list[int] = Field(
+        default_factory=list, description="tangents named, 0-based into 'tangents'"
+    )
+    segments: list[str] = Field(default_factory=list, description="segments named, e.g. 'A5'")
+    obstacles: list[int] = Field(
+        default_factory=list, description="route obstacles named, 1-based in the request's order"
+    )
+
+
+class PathInfo(BaseModel):
+    length: float = Field(description="metres")
+    closed: bool
+    segments: list[dict[str, Any]] = Field(description="as `quadwalk path --json`")
+    candidate_tangents: list[list[list[float]]] = Field(
+        description="every common tangent of consecutive circles: [[x0, y0], [x1, y1]]"
+    )
+    senses: list[Literal["cw", "ccw"]]
+
+
+class RouteInfo(BaseModel):
+    graph: dict[str, Any] = Field(description="the generated path graph document")
+    length: float = Field(description="metres")
+    mode: Literal["dubins", "waypoints", "corners", "obstacles"]
+    detail: str
+    path: PathInfo = Field(description="the graph's segments, as POST /api/path answers")
+
+
+class CheckSummary(BaseModel):
+    frames: int
+    fps: float
+    duration: float = Field(description="seconds")
+    length: float = Field(description="metres of path walked per lap")
+    speed: float
+    gait: str
+    size: float
+    laps: float
+    report: dict[str, Any] = Field(description="`quadwalk check --json`")
+
+
+class RenderJobInfo(BaseModel):
+    id: str
+    state: Literal["queued", "running", "done", "failed", "expired"] = Field(
+        description="'expired': the video was downloaded or kept past its time, and deleted"
+    )
+    done: int = Field(description="frames rendered")
+    total: int = Field(description="frames to render")
+    error: str | None = None
+    url: str | None = Field(None, description="the MP4, once done")
+    status_url: str
+    frames: int
