@@ -327,16 +327,21 @@ def cmd_route(args: argparse.Namespace) -> int:
 
 
 def cmd_edit(args: argparse.Namespace) -> int:
-    from quadwalk.edit.server import make_server
+    from quadwalk.edit.guard import new_token
+    from quadwalk.edit.server import make_server, run_until_stopped
 
-    server = make_server(args.file, host=args.host, port=args.port)
+    token = None if args.no_token else new_token()
+    server = make_server(
+        args.file, host=args.host, port=args.port, allow_hosts=args.allow_host, token=token
+    )
     where = " (listening on every interface)" if server.everywhere else ""
+    query = f"?token={token}" if token else ""
     print(
-        f"quadwalk editor on {server.url}{where} (Ctrl-C stops it; API docs {server.url}docs)",
+        f"quadwalk editor on {server.url}{where} (Ctrl-C stops it; "
+        f"API docs {server.base_url}docs{query})",
         flush=True,
     )
-    server.serve_forever()
-    return 0
+    return run_until_stopped(server)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -453,6 +458,20 @@ def build_parser() -> argparse.ArgumentParser:
     ed.add_argument("file", nargs="?", type=FilePath, help="path graph JSON to open (default fig2)")
     ed.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
     ed.add_argument("--port", type=int, default=8000, help="TCP port (default 8000; 0: any free)")
+    ed.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="also answer requests for this Host name (repeatable; '*': any). Only the "
+        "loopback names and --host are answered otherwise (DNS rebinding)",
+    )
+    ed.add_argument(
+        "--no-token",
+        action="store_true",
+        help="serve without the random token the printed URL carries (anyone who can reach "
+        "the port may then use the editor)",
+    )
     ed.set_defaults(func=cmd_edit)
     return p
 
