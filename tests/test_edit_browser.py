@@ -22,6 +22,7 @@ import pytest
 from matplotlib.image import imread
 
 from browser_tools import CHROMIUM, CHROMIUM_ARGS
+from quadwalk.edit.guard import new_token
 from quadwalk.edit.server import make_server
 from quadwalk.path import build_path, load_path_graph, path_graph_from_dict
 from quadwalk.route.obstacles import inflate, obstacles_from_json, points_in_polygon
@@ -35,10 +36,14 @@ SHOT = FilePath(
 ERROR_SHOT = SHOT.with_name(SHOT.stem + "-error.png")
 
 
+#: The editor runs as `quadwalk edit` runs it: with a token, which the page gets from its URL.
+TOKEN = new_token()
+
+
 @pytest.fixture(scope="module")
 def server() -> Iterator[str]:
-    with make_server(port=0) as srv:
-        yield srv.url
+    with make_server(port=0, token=TOKEN) as srv:
+        yield srv.base_url
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +60,7 @@ def page(server: str) -> Iterator[Any]:
             pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
             pg.on("pageerror", lambda e: errors.append(str(e)))
             pg.console_errors = errors
-            pg.goto(server)
+            pg.goto(f"{server}?token={TOKEN}")  # then the cookie carries it
             pg.wait_for_function(
                 "window.quadwalkEditor && window.quadwalkEditor.ready", timeout=120_000
             )
@@ -506,7 +511,10 @@ def test_start_and_end_angles_of_an_open_path(page: Any) -> None:
 def post_json(url: str, body: dict[str, Any]) -> tuple[int, dict[str, Any]]:
     """POST ``body`` to the server directly (not through the page): status and JSON answer."""
     req = urllib.request.Request(
-        url, json.dumps(body).encode(), {"Content-Type": "application/json"}, method="POST"
+        url,
+        json.dumps(body).encode(),
+        {"Content-Type": "application/json", "Authorization": f"token {TOKEN}"},
+        method="POST",
     )
     try:
         with urllib.request.urlopen(req, timeout=60) as resp:

@@ -10,7 +10,10 @@ import tempfile
 from pathlib import Path as FilePath
 
 from browser_tools import CHROMIUM, CHROMIUM_ARGS
+from quadwalk.edit.guard import new_token
 from quadwalk.edit.server import make_server
+
+TOKEN = new_token()
 
 SHOT = FilePath(
     os.environ.get("QUADWALK_DOCS_SHOT", FilePath(tempfile.gettempdir()) / "quadwalk-api-docs.png")
@@ -23,7 +26,7 @@ def test_api_docs_render_offline_with_every_endpoint() -> None:
     assert CHROMIUM.exists(), f"{CHROMIUM} is required (apt-get install -y chromium)"
     errors: list[str] = []
     outside: list[str] = []
-    with make_server(port=0) as srv, sync_playwright() as pw:
+    with make_server(port=0, token=TOKEN) as srv, sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
         try:
             page = browser.new_page(viewport={"width": 1200, "height": 1400})
@@ -31,9 +34,11 @@ def test_api_docs_render_offline_with_every_endpoint() -> None:
             page.on("pageerror", lambda e: errors.append(str(e)))
             page.on(
                 "request",
-                lambda r: None if r.url.startswith((srv.url, "data:")) else outside.append(r.url),
+                lambda r: (
+                    None if r.url.startswith((srv.base_url, "data:")) else outside.append(r.url)
+                ),
             )
-            page.goto(srv.url + "docs")
+            page.goto(f"{srv.base_url}docs?token={TOKEN}")  # Swagger's fetches carry the cookie
             page.wait_for_selector(".opblock-summary-path", timeout=60_000)
             paths = page.locator(".opblock-summary-path").all_inner_texts()
             title = page.locator(".title").first.inner_text()
