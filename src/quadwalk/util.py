@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -29,7 +30,85 @@ def _publish(tmp: str, target: Path) -> None:
     # mkstemp makes files private (0600); give the output the permissions an
     # ordinary open() would have, then move it into place in one step.
     os.chmod(tmp, 0o666 & ~_umask())
-    os.replace(tmp, target)
+    try:
+        os.replace(tmp, target)
+    except IsADirectoryError:  # made a directory while we wrote
+        check_output_file(target)
+        raise
+
+
+#: Temporary files of the atomic writers are named ``.NAME.quadwalk-PID-XXXX.part``
+#: (:func:`atomic_write`) or ``.STEM.quadwalk-PID-XXXX.SUFFIX`` (:func:`atomic_path`):
+#: the pid says whose they are, so that a later write to the same target can
+#: remove those a killed process left behind.
+TEMP_TAG = "quadwalk"
+
+
+def check_output_file(file: str | os.PathLike[str], suffix: str | None = None) -> Path:
+    """``file`` as a Path if it can be an output file: its directory exists and
+    it is not itself a directory. Otherwise an InputError, e.g. ``out: is a
+    directory, expected a file name ending .npz`` (``suffix`` names the ending
+    wanted; default ``file``'s own)."""
+    target = Path(file)
+    if target.is_dir():
+        ending = target.suffix if suffix is None else suffix
+        wanted = f"a file name ending {ending}" if ending else "a file name"
+        raise InputError(f"{target}: is a directory, expected {wanted}")
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{target}: directory {parent} does not exist")
+    return target
+
+
+def _pid_alive(pid: int) -> bool:
+    if os.name != "posix":
+        return True  # no harmless liveness probe elsewhere: never clean up
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # e.g. another user's live process
+    return True
+
+
+def clear_stale_temporaries(target: str | os.PathLike[str]) -> list[Path]:
+    """Remove the atomic writers' temporary files for ``target`` whose process is
+    gone (killed before it could clean up); returns the files removed."""
+    target = Path(target)
+    parent = target.parent if str(target.parent) else Path(".")
+    names = (
+        re.compile(rf"\.{re.escape(target.name)}\.{TEMP_TAG}-(\d+)-[^.]+\.part"),
+        re.compile(
+            rf"\.{re.escape(target.stem)}\.{TEMP_TAG}-(\d+)-[^.]+{re.escape(target.suffix)}"
+        ),
+    )
+    removed = []
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        m = next((m for p in names if (m := p.fullmatch(entry.name))), None)
+        if m is None or _pid_alive(int(m.group(1))):
+            continue
+        with contextlib.suppress(OSError):
+            os.unlink(entry.path)
+            removed.append(Path(entry.path))
+    return removed
+
+
+def _temporary(target: Path, stem: str, suffix: str) -> tuple[int, str]:
+    parent = target.parent if str(target.parent) else Path(".")
+    clear_stale_temporaries(target)
+    try:
+        return tempfile.mkstemp(
+            prefix=f".{stem}.{TEMP_TAG}-{os.getpid()}-", suffix=suffix, dir=parent
+        )
+    except OSError as e:
+        raise InputError(f"{target}: cannot write: {e.strerror}") from None
 
 
 @contextlib.contextmanager
@@ -38,16 +117,12 @@ def atomic_write(file: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO[
 
     An exception inside the block removes the temporary file, so a failed or
     interrupted write never leaves a truncated output and never replaces an
-    existing file with a partial one.
+    existing file with a partial one. A directory ``file``, or a missing
+    directory for it, is an InputError before anything is written; stale
+    temporary files of ``file`` (see :data:`TEMP_TAG`) are removed.
     """
-    target = Path(file)
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{target}: directory {parent} does not exist")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=parent)
-    except OSError as e:
-        raise InputError(f"{target}: cannot write: {e.strerror}") from None
+    target = check_output_file(file)
+    fd, tmp = _temporary(target, target.name, ".part")
     try:
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
             yield f
@@ -64,14 +139,8 @@ def atomic_path(file: str | os.PathLike[str]) -> Iterator[Path]:
     open files themselves (matplotlib, ffmpeg). The suffix is kept so that
     writers choosing a format by extension still do.
     """
-    target = Path(file)
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{target}: directory {parent} does not exist")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix, dir=parent)
-    except OSError as e:
-        raise InputError(f"{target}: cannot write: {e.strerror}") from None
+    target = check_output_file(file)
+    fd, tmp = _temporary(target, target.stem, target.suffix)
     os.close(fd)
     try:
         yield Path(tmp)
