@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import json
 import zipfile
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path as FilePath
@@ -57,8 +58,11 @@ from numpy.typing import NDArray
 
 from quadwalk.body.skeleton import LEGS, Skeleton
 from quadwalk.body.transforms import matrices_from_quaternions
+from quadwalk.budget import Budget, check_npz
 from quadwalk.errors import InputError
 from quadwalk.util import atomic_write
+
+FK_CHUNK = 8192  # frames of forward kinematics at a time: bounds its float64 temporaries
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,20 +101,50 @@ class Animation:
     @cached_property
     def world_matrices(self) -> NDArray[np.float64]:
         """World rotation of every joint, shape (F, J, 3, 3)."""
-        local = matrices_from_quaternions(self.joint_rotation.astype(np.float64))
-        W = np.empty_like(local)
-        for j, p in enumerate(self.skeleton.parents):
-            W[:, j] = local[:, j] if p < 0 else W[:, p] @ local[:, j]
+        W = np.empty((self.n_frames, len(self.skeleton), 3, 3))
+        for a in range(0, self.n_frames, FK_CHUNK):
+            W[a : a + FK_CHUNK] = self._world_chunk(slice(a, a + FK_CHUNK))
         return W
 
     @cached_property
     def joint_position(self) -> NDArray[np.float64]:
         """World joint positions, shape (F, J, 3), metres (forward kinematics)."""
-        W = self.world_matrices
+        P = np.empty((self.n_frames, len(self.skeleton), 3))
+        for a, chunk in self.joint_position_chunks():
+            P[a : a + len(chunk)] = chunk
+        return P
+
+    def joint_position_chunks(
+        self, chunk: int | None = None
+    ) -> Iterator[tuple[int, NDArray[np.float64]]]:
+        """:attr:`joint_position` as ``(first frame, block)`` pairs of up to
+        ``chunk`` frames, without keeping the whole array or the world matrices
+        (unless they are already cached)."""
+        n = chunk or FK_CHUNK
+        if "joint_position" in self.__dict__:
+            for a in range(0, self.n_frames, n):
+                yield a, self.joint_position[a : a + n]
+            return
+        cached = "world_matrices" in self.__dict__
+        for a in range(0, self.n_frames, n):
+            b = slice(a, a + n)
+            W = self.world_matrices[b] if cached else self._world_chunk(b)
+            yield a, self._positions_chunk(W, b)
+
+    def _world_chunk(self, frames: slice) -> NDArray[np.float64]:
+        # The same per-frame arithmetic as on the whole array, so the numbers do
+        # not depend on the chunk size; only the float64 temporaries shrink.
+        local = matrices_from_quaternions(self.joint_rotation[frames].astype(np.float64))
+        W = np.empty_like(local)
+        for j, p in enumerate(self.skeleton.parents):
+            W[:, j] = local[:, j] if p < 0 else W[:, p] @ local[:, j]
+        return W
+
+    def _positions_chunk(self, W: NDArray[np.float64], frames: slice) -> NDArray[np.float64]:
         off = self.skeleton.offsets
         P = np.empty((*W.shape[:2], 3))
         for j, p in enumerate(self.skeleton.parents):
-            P[:, j] = self.root_position if p < 0 else P[:, p] + W[:, p] @ off[j]
+            P[:, j] = self.root_position[frames] if p < 0 else P[:, p] + W[:, p] @ off[j]
         return P
 
     def paw_position(self) -> NDArray[np.float64]:
@@ -118,10 +152,11 @@ class Animation:
         return self.joint_position[:, self.skeleton.paw_indices]
 
 
-def animation_arrays(anim: Animation) -> dict[str, np.ndarray]:
-    """The documented ``.npz`` arrays of an animation."""
+def animation_arrays(anim: Animation, *, joint_position: bool = True) -> dict[str, np.ndarray]:
+    """The documented ``.npz`` arrays of an animation (``joint_position=False``:
+    all but that one, which is the largest and computed)."""
     sk = anim.skeleton
-    return {
+    out = {
         "time": anim.time,
         "fps": np.float64(anim.fps),
         "s": anim.s,
@@ -136,8 +171,7 @@ def animation_arrays(anim: Animation) -> dict[str, np.ndarray]:
         "joint_parents": sk.parents.astype(np.int32),
         "joint_offsets": sk.offsets,
         "root_position": anim.root_position,
-        "joint_rotation": anim.joint_rotation.astype(np.float32),
-        "joint_position": anim.joint_position,
+        "joint_rotation": np.asarray(anim.joint_rotation, dtype=np.float32),
         "foot_names": np.asarray(LEGS),
         "foot_position": anim.foot_position,
         "contact": anim.contact,
@@ -148,12 +182,44 @@ def animation_arrays(anim: Animation) -> dict[str, np.ndarray]:
         "path_json": np.asarray(anim.path_json),
         "meta_json": np.asarray(json.dumps(anim.meta)),
     }
+    if joint_position:
+        # In the documented order, after root_position and joint_rotation.
+        items = list(out.items())
+        k = [n for n, _ in items].index("joint_rotation") + 1
+        out = dict([*items[:k], ("joint_position", anim.joint_position), *items[k:]])
+    return out
 
 
 def save_animation(anim: Animation, file: str | FilePath) -> None:
-    """Write the animation as a compressed ``.npz``, atomically."""
-    with atomic_write(file, "wb") as f:
-        np.savez_compressed(f, **animation_arrays(anim))
+    """Write the animation as a compressed ``.npz``, atomically.
+
+    The file is what ``np.savez_compressed(file, **animation_arrays(anim))``
+    writes, but ``joint_position`` is computed and compressed a block of
+    frames at a time (unless already cached), so saving a long walk does not
+    hold it, or the world matrices behind it, in memory at once.
+    """
+    arrays = animation_arrays(anim, joint_position=False)
+    with (
+        atomic_write(file, "wb") as f,
+        zipfile.ZipFile(f, mode="w", compression=zipfile.ZIP_DEFLATED, allowZip64=True) as zf,
+    ):
+        for name, value in arrays.items():
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as fp:
+                np.lib.format.write_array(fp, np.asanyarray(value), allow_pickle=False)
+            if name == "joint_rotation":  # the documented order of the arrays
+                _write_joint_position(zf, anim)
+
+
+def _write_joint_position(zf: zipfile.ZipFile, anim: Animation) -> None:
+    header = {
+        "descr": np.lib.format.dtype_to_descr(np.dtype(np.float64)),
+        "fortran_order": False,
+        "shape": (anim.n_frames, len(anim.skeleton), 3),
+    }
+    with zf.open("joint_position.npy", "w", force_zip64=True) as fp:
+        np.lib.format.write_array_header_1_0(fp, header)
+        for _, block in anim.joint_position_chunks():
+            fp.write(memoryview(np.ascontiguousarray(block, dtype=np.float64)).cast("B"))
 
 
 _REQUIRED = (
@@ -180,14 +246,19 @@ _REQUIRED = (
 )
 
 
-def load_animation(file: str | FilePath) -> Animation:
-    """Read an animation ``.npz``; a missing, corrupt or incomplete file is an InputError."""
+def load_animation(file: str | FilePath, *, budget: Budget | None = None) -> Animation:
+    """Read an animation ``.npz``; a missing, corrupt or incomplete file is an InputError.
+
+    A file whose arrays exceed ``budget`` (default ``Budget.from_env()``, see
+    :mod:`quadwalk.budget`) is refused from their headers, before any is read.
+    """
     file = FilePath(file)
     try:
         with np.load(file, allow_pickle=False) as z:
             missing = [k for k in _REQUIRED if k not in z.files]
             if missing:
                 raise InputError(f"{file}: not a quadwalk animation (no array {missing[0]!r})")
+            check_npz(file, z.zip, budget)
             d = {k: z[k] for k in z.files}
     except FileNotFoundError:
         raise InputError(f"{file}: no such file") from None
