@@ -38,30 +38,32 @@ from quadwalk.body.transforms import (
 from quadwalk.body.transforms import (
     quaternions_about_axis as qaxis,
 )
+from quadwalk.budget import UNLIMITED, Budget, resolve
 from quadwalk.errors import InputError
-from quadwalk.gait.patterns import Gait, get_gait, stride_length
-from quadwalk.gait.schedule import (
-    FootSchedule,
-    Timeline,
-    foot_schedule,
-    make_timeline,
-    speed_profile,
-)
+from quadwalk.gait.patterns import Gait
+from quadwalk.gait.schedule import FootSchedule, Timeline, foot_schedule, make_timeline
 from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.path.io import path_graph_to_dict
 from quadwalk.path.segments import Path
+
+# The standing start's constants live with the argument checks (which size the
+# walk from them); they are the motion model's, so they are named here too.
+from quadwalk.walkspec import (  # noqa: F401
+    ACCELERATION,
+    HIP_HEIGHT,
+    STANDING_SPEED,
+    ReachError,
+    WalkSpec,
+    check_frames,
+    walk_spec,
+)
 
 # Nominal footprints relative to the body centre, size 1, metres (LF RF LH RH):
 # fore paws under the shoulder joints, hind paws under the hips, a little
 # inside the joints as dogs walk with a narrow track.
 FOOTPRINT_X = np.array([0.29, 0.29, -0.28, -0.28])
 FOOTPRINT_Y = np.array([0.055, -0.055, 0.06, -0.06])
-HIP_HEIGHT = 0.37  # standing hip joint height, size 1, metres (for stride length)
 CLEARANCE = 0.06  # peak swing height, size 1, metres
-# Standing start and stop (open paths): the body speeds up and slows down at
-# this rate, from and to a slow stepping pace at which the legs settle.
-ACCELERATION = 1.0  # m/s^2
-STANDING_SPEED = 0.1  # m/s at size 1 (x sqrt(size))
 BOB = {"walk": 0.008, "trot": 0.014, "pace": 0.012}  # amplitude, size 1, metres
 HEAD_AIM = 0.9  # the head looks at the path this far ahead of itself, size 1, m
 NECK_SHARE = (0.35, 0.35, 0.30)  # how neck1, neck2, head split the head's turn
@@ -71,10 +73,6 @@ TAIL_WAG = (0.05, 0.08, 0.10, 0.12)  # wag amplitude per tail joint, radians
 
 # Arc-length offsets (size 1) at which each spine joint's bone takes its heading.
 _SPINE_AT = {"spine_front": 0.195, "chest": 0.305, "spine_rear": -0.195, "pelvis": -0.30}
-
-
-class ReachError(InputError):
-    """A foot target the leg cannot reach; the message names cause and limit."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,52 +96,20 @@ class Plan:
     asked_speed: NDArray[np.float64]  # (F,) the speed profile's V(s), before any ramp
 
 
-def plan_walk(
-    path: Path,
-    *,
-    speed: Any = 1.0,
-    gait: str | Gait = "walk",
-    fps: float = 60.0,
-    laps: float = 1.0,
-    size: float = 1.0,
-    graph: PathGraph | None = None,
-    start_stop: bool | None = None,
-) -> Plan:
+def plan_walk(path: Path, spec: WalkSpec, graph: PathGraph | None = None) -> Plan:
     """Timeline, footholds and path samples of one dog (no joint rotations yet).
 
-    ``start_stop`` (default: for open paths) starts the dog standing, speeds
-    it up at :data:`ACCELERATION`, slows it down to stand at the end of the path.
+    ``spec`` (from :func:`~quadwalk.walkspec.walk_spec`) holds the checked
+    arguments; the exact frame count is checked against its budget before
+    anything per-frame beyond the timeline is made.
     """
-    g = get_gait(gait)
-    fps = _positive("fps", fps)
-    laps = _positive("laps", laps)
-    sk = dog_skeleton(_positive("size", size))
-    if not path.closed and laps != 1:
-        raise InputError("laps apply to closed path graphs only")
-    distance = path.total_length * (laps if path.closed else 1.0)
-    if distance <= 0:
-        raise InputError("the path has zero length")
-    V = speed_profile(speed)
-    hip_h = HIP_HEIGHT * size
-    probe = np.asarray(V(np.linspace(0.0, distance, 257)), dtype=float)
-    if not np.all(np.isfinite(probe)) or np.any(probe <= 0):
-        raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
-    lam_max = float(stride_length(g, probe.max(), hip_h))
-    pad = 2.0 * lam_max + 1.5 * size
-    if start_stop is None:
-        start_stop = not path.closed
-    if start_stop and path.closed:
-        raise InputError("a standing start and stop applies to open path graphs only")
-    lead = 0.0
-    asked = V
-    if start_stop:
-        # Froude similarity: speeds scale with sqrt(size), accelerations not.
-        v0 = STANDING_SPEED * np.sqrt(size)
-        V = _start_stop_speed(V, distance, v0)
-        # One gait cycle at the slowest speed: every leg finishes (or starts)
-        # its step while the body stands.
-        lead = float(stride_length(g, v0, hip_h))
-    tl = make_timeline(distance, V, g, hip_h, fps, pad, lead=lead, grid_step=0.01 * size)
+    g, size, lead, distance = spec.gait, spec.size, spec.lead, spec.distance
+    sk = dog_skeleton(size)
+    V = spec.speed
+    tl = make_timeline(
+        distance, V, g, spec.hip_height, spec.fps, spec.pad, lead=lead, grid_step=spec.grid_step
+    )
+    check_frames(spec, len(tl.time))
     feet = foot_schedule(path, tl, g, FOOTPRINT_X * size, FOOTPRINT_Y * size, CLEARANCE * size)
 
     pts = path.evaluate(tl.s, extend=True)
@@ -152,8 +118,9 @@ def plan_walk(
     moving = (tl.s_grid > tl.body_range[0]) & (tl.s_grid < tl.body_range[1])
     V_grid = np.where(moving, np.asarray(V(np.clip(tl.s_grid, -lead, distance + lead))), 0.0)
     ds = tl.s_grid[1] - tl.s_grid[0]
-    lean_grid = smooth_lean(V_grid, grid.curvature, ds, LEAN_RAMP_TIME * float(np.mean(probe)))
+    lean_grid = smooth_lean(V_grid, grid.curvature, ds, LEAN_RAMP_TIME * float(np.mean(spec.probe)))
     lean = np.interp(tl.sigma, tl.s_grid, lean_grid)
+    del body_s, grid, moving, V_grid, lean_grid
 
     names = list(_SPINE_AT)
     at = np.array([_SPINE_AT[n] for n in names]) * size
@@ -166,6 +133,7 @@ def plan_walk(
         tl.s[:, None] + np.array([x_head, x_head + HEAD_AIM * size]), extend=True
     ).position
     aim = head_pts[:, 1] - head_pts[:, 0]
+    del head_pts
     head_turn = wrap_angle(np.arctan2(aim[:, 1], aim[:, 0]) - chest_yaw)
 
     tails = [sk.index(f"tail{k}") for k in range(1, 5)]
@@ -188,31 +156,8 @@ def plan_walk(
         spine_yaw,
         head_turn,
         tail_yaw,
-        np.asarray(asked(tl.s), dtype=float),
+        np.asarray(spec.asked(tl.s), dtype=float),
     )
-
-
-def _start_stop_speed(
-    V: Callable[[np.ndarray], np.ndarray], distance: float, v0: float
-) -> Callable[[np.ndarray], np.ndarray]:
-    """``V(s)`` capped by a constant-acceleration ramp from and to ``v0``."""
-
-    def ramped(sigma: np.ndarray) -> np.ndarray:
-        s = np.clip(sigma, 0.0, distance)
-        a2 = 2.0 * ACCELERATION
-        up = np.sqrt(v0**2 + a2 * s)
-        down = np.sqrt(v0**2 + a2 * (distance - s))
-        return np.minimum(np.asarray(V(s), dtype=float), np.minimum(up, down))
-
-    return ramped
-
-
-def _positive(name: str, value: Any) -> float:
-    """A finite number > 0, or an InputError naming the parameter."""
-    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-    if not ok or not np.isfinite(value) or value <= 0:
-        raise InputError(f"{name} must be a positive number, got {value!r}")
-    return float(value)
 
 
 def _f32(q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -445,7 +390,18 @@ def _line_path(length: float) -> Path:
 
 def _reachable(path: Path, size: float, gait: Gait, speed: float) -> bool:
     laps = max(1.0, np.ceil(4.0 / path.total_length)) if path.closed else 1.0
-    plan = plan_walk(path, speed=speed, gait=gait, fps=60.0, laps=laps, size=size, start_stop=False)
+    spec = walk_spec(
+        path,
+        speed=speed,
+        gait=gait,
+        fps=60.0,
+        laps=laps,
+        size=size,
+        start_stop=False,
+        budget=UNLIMITED,
+        refuse_too_fast=False,
+    )
+    plan = plan_walk(path, spec)
     spine_ok = np.abs(spine_bend(plan)).max() <= JOINT_LIMITS["spine"][1]
     return bool(spine_ok and leg_extension(plan).max() <= MAX_EXTENSION)
 
@@ -516,6 +472,7 @@ def walk(
     laps: float = 1.0,
     size: float = 1.0,
     start_stop: bool | None = None,
+    budget: Budget | None = None,
 ) -> Animation:
     """Make one dog walk a path graph.
 
@@ -534,11 +491,17 @@ def walk(
     start_stop : bool or None
         Start standing, speed up, slow down and stand at the end of the path;
         the default does so for open paths (closed loops run continuously).
+    budget : Budget or None
+        Frames and memory the walk may take (:mod:`quadwalk.budget`); default
+        ``Budget.from_env()``: 1e6 frames / 2 GB unless ``QUADWALK_MAX_FRAMES``
+        or ``QUADWALK_MAX_MEMORY`` say otherwise.
 
     Raises
     ------
     InputError
-        Bad parameters; :class:`ReachError` when the path is too tight or the
+        Bad parameters (fps outside 1..1000, size outside 0.05..20, ...);
+        :class:`~quadwalk.budget.BudgetError` when the walk would exceed the
+        budget, and :class:`ReachError` when the path is too tight or the
         speed too high for the dog's legs, before anything is generated.
     """
     return walk_many(
@@ -552,11 +515,12 @@ def walk(
                 "size": size,
                 "start_stop": start_stop,
             }
-        ]
+        ],
+        budget=budget,
     )[0]
 
 
-def walk_many(dogs: Sequence[dict[str, Any]]) -> list[Animation]:
+def walk_many(dogs: Sequence[dict[str, Any]], *, budget: Budget | None = None) -> list[Animation]:
     """Make a batch of dogs walk, posing all their frames in one array pass.
 
     Parameters
@@ -564,25 +528,42 @@ def walk_many(dogs: Sequence[dict[str, Any]]) -> list[Animation]:
     dogs : sequence of dict
         Each with ``graph`` (PathGraph or Path) and optionally ``speed``,
         ``gait``, ``fps``, ``laps``, ``size``, ``start_stop`` as for :func:`walk`.
+    budget : Budget or None
+        As for :func:`walk`, for all the dogs together (they are posed at once).
     """
-    plans = []
+    budget = resolve(budget)
+    specs = []
     for i, d in enumerate(dogs):
         g = d["graph"]
         path = build_path(g) if isinstance(g, PathGraph) else g
         try:
-            plan = plan_walk(
+            spec = walk_spec(
                 path,
                 speed=d.get("speed", 1.0),
                 gait=d.get("gait", "walk"),
                 fps=d.get("fps", 60.0),
                 laps=d.get("laps", 1.0),
                 size=d.get("size", 1.0),
-                graph=g if isinstance(g, PathGraph) else None,
                 start_stop=d.get("start_stop"),
+                budget=budget,
             )
         except InputError as e:
             raise type(e)(f"dog {i + 1}: {e}" if len(dogs) > 1 else str(e)) from None
-        plans.append(plan)
+        specs.append((g, path, spec))
+    if len(specs) > 1:
+        budget.check(
+            f"{len(specs)} dogs",
+            sum(sp.frames for _, _, sp in specs),
+            sum(sp.memory for _, _, sp in specs),
+            "together",
+            verb="the walks would be",
+        )
+    plans = []
+    for i, (g, path, spec) in enumerate(specs):
+        try:
+            plans.append(plan_walk(path, spec, g if isinstance(g, PathGraph) else None))
+        except InputError as e:
+            raise type(e)(f"dog {i + 1}: {e}" if len(dogs) > 1 else str(e)) from None
     # Reach is checked on the same batch pose that generates the motion, and
     # nothing is returned when any dog fails it.
     Qs, ratios = _pose(plans)
