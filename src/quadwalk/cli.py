@@ -1,7 +1,10 @@
 """The command line: parse, call the library, report errors.
 
 Every user error is one line on stderr and exit status 2; nothing here
-computes motion or geometry itself.
+computes motion or geometry itself. A walk's arguments are checked and sized
+against the work budget (:mod:`quadwalk.budget`) before the motion code is
+even imported, so a refusal takes milliseconds. SIGTERM unwinds like Ctrl-C
+(the atomic writers remove their temporary files) and exits with 143.
 """
 
 from __future__ import annotations
@@ -10,7 +13,9 @@ import argparse
 import csv
 import json
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path as FilePath
@@ -18,10 +23,11 @@ from typing import Any
 
 import numpy as np
 
+from quadwalk.budget import CLI_HINT, Budget, parse_frames, parse_memory
 from quadwalk.errors import InputError
 from quadwalk.path import Path, PathGraph, build_path, load_path_graph
 from quadwalk.path.graph import SENSE_NAMES
-from quadwalk.util import atomic_write
+from quadwalk.util import atomic_write, check_output_file
 
 
 def read_path_file(file: FilePath) -> tuple[PathGraph, Path]:
@@ -175,23 +181,40 @@ def parse_speed(text: str) -> float | list[tuple[float, float]]:
         ) from None
 
 
+def cli_budget(args: argparse.Namespace) -> Budget:
+    """The budget of ``--max-frames``/``--max-memory``, else the environment's."""
+    return Budget.from_env(hint=CLI_HINT).with_limits(
+        getattr(args, "max_frames", None), getattr(args, "max_memory", None)
+    )
+
+
+#: How the walk's refusals call its arguments on the command line.
+WALK_FLAGS = {"speed": "--speed", "fps": "--fps", "laps": "--laps", "size": "--size"}
+
+
 def cmd_walk(args: argparse.Namespace) -> int:
+    from quadwalk.walkspec import walk_spec
+
+    out = check_output_file(args.output, ".npz")
+    if out.suffix.lower() != ".npz":
+        raise InputError(f"{out}: the animation is written as .npz, got {out.suffix!r}")
+    graph, path = read_path_file(args.file)
+    budget = cli_budget(args)
+    kwargs = {
+        "speed": args.speed,
+        "gait": args.gait,
+        "fps": args.fps,
+        "laps": args.laps,
+        "size": args.size,
+        "start_stop": args.start_stop,
+    }
+    # Refuse before importing the motion code (a second of imports).
+    walk_spec(path, **kwargs, budget=budget, names=WALK_FLAGS | {"path": str(args.file)})
+
     from quadwalk.animate import walk
     from quadwalk.animation import save_animation
 
-    out = FilePath(args.output)
-    if out.suffix.lower() != ".npz":
-        raise InputError(f"{out}: the animation is written as .npz, got {out.suffix!r}")
-    graph, _ = read_path_file(args.file)
-    anim = walk(
-        graph,
-        speed=args.speed,
-        gait=args.gait,
-        fps=args.fps,
-        laps=args.laps,
-        size=args.size,
-        start_stop=args.start_stop,
-    )
+    anim = walk(graph, **kwargs, budget=budget)
     save_animation(anim, out)
     print(
         f"wrote {out}: {anim.n_frames} frames at {anim.fps:g} fps, "
@@ -204,7 +227,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     from quadwalk.animation import load_animation
     from quadwalk.metrics import check
 
-    report = check(load_animation(args.file))
+    report = check(load_animation(args.file, budget=cli_budget(args)))
     if args.json:
         print(json.dumps(report.to_dict(), indent=2, default=float))
     else:
@@ -215,13 +238,13 @@ def cmd_check(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     from quadwalk.animation import load_animation
 
-    out = FilePath(args.output)
+    out = check_output_file(args.output, ".glb or .bvh")
     kind = out.suffix.lower()
     if kind not in (".glb", ".bvh"):
         raise InputError(f"{out}: unknown output type {out.suffix!r} (use .glb or .bvh)")
     if kind == ".glb" and (args.units not in (None, "m") or args.up not in (None, "y")):
         raise InputError("glTF is always metres and Y-up: --units/--up apply to .bvh only")
-    anim = load_animation(args.file)
+    anim = load_animation(args.file, budget=cli_budget(args))
     if kind == ".glb":
         from quadwalk.export.gltf import export_gltf
 
@@ -248,27 +271,36 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def load_render_input(file: FilePath, fps: float | None) -> Any:
-    """An Animation from an .npz, or walked from a path graph .json."""
-    from quadwalk.animation import load_animation
-
+def load_render_input(file: FilePath, fps: float | None, budget: Budget | None = None) -> Any:
+    """An Animation from an .npz, or walked from a path graph .json, within ``budget``."""
     if file.suffix.lower() == ".json":
+        from quadwalk.walkspec import walk_spec
+
+        graph, path = read_path_file(file)
+        fps = max(60.0, fps or 0.0)
+        walk_spec(path, fps=fps, budget=budget, names=WALK_FLAGS | {"path": str(file)})
+
         from quadwalk.animate import walk
 
-        return walk(read_path_file(file)[0], fps=max(60.0, fps or 0.0))
+        return walk(graph, fps=fps, budget=budget)
     if file.suffix.lower() != ".npz":
         raise InputError(f"{file}: expected an animation .npz or a path graph .json")
-    return load_animation(file)
+    from quadwalk.animation import load_animation
+
+    return load_animation(file, budget=budget)
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     from quadwalk.render.gl import parse_size
-    from quadwalk.render.video import output_format, render_file
+    from quadwalk.render.video import RENDER_FORMATS, check_video_fps, output_format, render_file
 
-    out = FilePath(args.output)
-    output_format(out)  # refuse an unknown extension before any work
+    # Refuse a bad output, size or frame rate before any work.
+    out = check_output_file(args.output, ", ".join(RENDER_FORMATS))
+    output_format(out)
     size = parse_size(args.size)
-    anim = load_render_input(args.file, args.fps)
+    if args.fps is not None:
+        check_video_fps(args.fps)
+    anim = load_render_input(args.file, args.fps, cli_budget(args))
     r = render_file(anim, out, size=size, camera=args.camera, fps=args.fps, frame=args.frame)
     print(
         f"wrote {out}: {r.frames} frame{'s' if r.frames != 1 else ''} {size[0]}x{size[1]}"
@@ -281,7 +313,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from quadwalk.render.plots import plot_animation
 
-    anim = load_render_input(args.file, None)
+    anim = load_render_input(args.file, None, cli_budget(args))
     plot_animation(anim, args.kind, args.output)
     print(f"wrote {args.output} ({args.kind})")
     return 0
@@ -351,6 +383,21 @@ def build_parser() -> argparse.ArgumentParser:
         "ground joined by common internal or external tangents.",
     )
     sub = p.add_subparsers(dest="command", required=True)
+    limits = argparse.ArgumentParser(add_help=False)
+    lg = limits.add_argument_group("work budget (refuse bigger jobs before starting them)")
+    lg.add_argument(
+        "--max-frames",
+        type=_option(parse_frames),
+        metavar="N",
+        help="frames of one walk or animation file (default $QUADWALK_MAX_FRAMES or 1e6: "
+        "4.6 h at 60 fps)",
+    )
+    lg.add_argument(
+        "--max-memory",
+        type=_option(parse_memory),
+        metavar="SIZE",
+        help="estimated peak memory, e.g. 2G, 500M (default $QUADWALK_MAX_MEMORY or 2G)",
+    )
 
     d = sub.add_parser("demo", help="run the main job on the bundled Fig. 2 path graph")
     d.add_argument(
@@ -361,7 +408,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     d.set_defaults(func=cmd_demo)
 
-    w = sub.add_parser("walk", help="walk the dog along a path graph, write an .npz")
+    w = sub.add_parser(
+        "walk", parents=[limits], help="walk the dog along a path graph, write an .npz"
+    )
     w.add_argument("file", type=FilePath, help="path graph JSON")
     w.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.npz")
     w.add_argument(
@@ -373,9 +422,13 @@ def build_parser() -> argparse.ArgumentParser:
         "m/s) knots, linear between them, e.g. 0:0.8,20:1.2",
     )
     w.add_argument("--gait", default="walk", choices=["walk", "trot", "pace"])
-    w.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    w.add_argument(
+        "--fps", type=float, default=60.0, help="frames per second, 1..1000 (default 60)"
+    )
     w.add_argument("--laps", type=float, default=1.0, help="laps of a closed graph")
-    w.add_argument("--size", type=float, default=1.0, help="dog size, 1 = Labrador")
+    w.add_argument(
+        "--size", type=float, default=1.0, help="dog size, 0.05..20 (1 = Labrador, the default)"
+    )
     w.add_argument(
         "--start-stop",
         action=argparse.BooleanOptionalAction,
@@ -384,7 +437,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     w.set_defaults(func=cmd_walk)
 
-    c = sub.add_parser("check", help="measure an animation; exit 1 if a hard limit breaks")
+    c = sub.add_parser(
+        "check", parents=[limits], help="measure an animation; exit 1 if a hard limit breaks"
+    )
     c.add_argument("file", type=FilePath, help="animation .npz")
     c.add_argument("--json", action="store_true", help="machine-readable output")
     c.set_defaults(func=cmd_check)
@@ -428,7 +483,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--plot", type=FilePath, metavar="OUT.png", help="draw the route")
     r.set_defaults(func=cmd_route)
 
-    e = sub.add_parser("export", help="write an animation as glTF (.glb) or BVH (.bvh)")
+    e = sub.add_parser(
+        "export", parents=[limits], help="write an animation as glTF (.glb) or BVH (.bvh)"
+    )
     e.add_argument("file", type=FilePath, help="animation .npz (quadwalk walk -o ...)")
     e.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.glb|OUT.bvh")
     e.add_argument("--units", choices=["m", "cm"], help="BVH length unit (default m)")
@@ -438,7 +495,11 @@ def build_parser() -> argparse.ArgumentParser:
     from quadwalk.render.gl import CAMERAS
     from quadwalk.render.plots import PLOT_KINDS
 
-    v = sub.add_parser("render", help="render an animation (or a path graph) to MP4/GIF/PNG")
+    v = sub.add_parser(
+        "render",
+        parents=[limits],
+        help="render an animation (or a path graph) to MP4/GIF/PNG",
+    )
     v.add_argument("file", type=FilePath, help="animation .npz, or a path graph .json to walk")
     v.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.mp4|gif|png")
     v.add_argument("--camera", choices=CAMERAS, default="follow", help="default follow")
@@ -448,7 +509,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=cmd_render)
 
     pl = sub.add_parser(
-        "plot", help="plot an animation: path, footprints, gait, lean, stride, stick"
+        "plot",
+        parents=[limits],
+        help="plot an animation: path, footprints, gait, lean, stride, stick",
     )
     pl.add_argument("file", type=FilePath, help="animation .npz, or a path graph .json to walk")
     pl.add_argument("--kind", choices=PLOT_KINDS, default="path", help="default path")
@@ -472,17 +535,51 @@ def build_parser() -> argparse.ArgumentParser:
         help="serve without the random token the printed URL carries (anyone who can reach "
         "the port may then use the editor)",
     )
-    ed.set_defaults(func=cmd_edit)
+    # The server stops itself on SIGTERM (and removes its folder).
+    ed.set_defaults(func=cmd_edit, own_signals=True)
     return p
+
+
+def _option(parse: Any) -> Any:
+    """An argparse type from a parser raising InputError (argparse words the error)."""
+
+    def convert(text: str) -> Any:
+        try:
+            return parse(text, "value")
+        except InputError as e:
+            raise argparse.ArgumentTypeError(str(e).removeprefix("value ")) from None
+
+    return convert
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt, so that
+    every ``with`` block unwinds and the atomic writers remove their temporary
+    files before the process ends."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    # A second SIGTERM while unwinding ends the process at once, as without us.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    raise Terminated
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    previous = None
+    if (
+        not getattr(args, "own_signals", False)
+        and threading.current_thread() is threading.main_thread()
+    ):
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args.func(args))
     except InputError as e:
         print(f"quadwalk: error: {e}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("quadwalk: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print("quadwalk: interrupted", file=sys.stderr)
         return 130
@@ -492,6 +589,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -88,10 +88,19 @@ def output_format(out: str | FilePath) -> str:
     return ext
 
 
+MAX_FPS = 240.0  # output frame rate, Hz
+
+
+def check_video_fps(fps: float) -> float:
+    """An output frame rate in (0, :data:`MAX_FPS`], or an InputError."""
+    if not (np.isfinite(fps) and 0 < fps <= MAX_FPS):
+        raise InputError(f"--fps must be in (0, {MAX_FPS:g}], got {fps:g}")
+    return float(fps)
+
+
 def frame_indices(anim: Animation, fps: float) -> NDArray[np.intp]:
     """Animation frames to show for an output at ``fps`` (nearest frame in time)."""
-    if not (np.isfinite(fps) and 0 < fps <= 240):
-        raise InputError(f"--fps must be in (0, 240], got {fps}")
+    check_video_fps(fps)
     duration = (anim.n_frames - 1) / anim.fps
     n = int(np.floor(duration * fps + 1e-9)) + 1
     idx = np.rint(np.arange(n) / fps * anim.fps).astype(np.intp)
