@@ -23,6 +23,24 @@ Stride length follows Alexander & Jayes' dynamic similarity hypothesis
 ``lambda / h = 2.3 * Fr ** 0.3`` with Froude number ``Fr = V**2 / (g h)`` and
 ``h`` the hip height; stride frequency ``f = V / lambda`` therefore rises with
 speed (as ``V ** 0.4``).
+
+Faster gaits (Hildebrand, *Analysis of asymmetrical gaits*, J. Mammal. 58,
+1977; Maes et al. 2008; Biancardi & Minetti, J. Exp. Biol. 215, 2012):
+
+* canter: three-beat, trailing hind (RH), then the diagonal pair (LH, RF)
+  nearly together, then the leading fore (LF); one flight after the lead;
+* gallop: the dog's rotary gallop, hind pair then fore pair in a rotary
+  order (LH, RH, RF, LF), two flights per stride (extended after the hinds
+  push off, gathered after the fores); ``transverse-gallop`` takes the fore
+  pair in the same order as the hinds (LH, RH, LF, RF);
+* the trot becomes a *flying trot* (duty factor below 0.5, a flight between
+  diagonal pairs) at the top of its range.
+
+Duty factors fall with speed (Maes et al. 2008: 0.5 -> 0.35 in the trot, about
+0.4 -> 0.2 in the gallop): :meth:`Gait.duty_at` interpolates each gait's
+duty factor over its Froude range. Stride frequency rises with speed in the
+trot and nearly levels off in the gallop (Heglund & Taylor, J. Exp. Biol.
+138, 1988): the gallop's stride exponent 0.45 gives ``f ~ V ** 0.1``.
 """
 
 from __future__ import annotations
@@ -57,6 +75,16 @@ class Gait:
     phase_offsets: tuple[float, float, float, float]
     stride_coefficient: float = 2.3
     stride_exponent: float = 0.3
+    #: Duty factor at ``duty_froude[1]`` and above (``None``: constant ``duty_factor``).
+    duty_fast: float | None = None
+    #: Froude numbers between which the duty factor falls from ``duty_factor`` to ``duty_fast``.
+    duty_froude: tuple[float, float] = (0.0, 1.0)
+    #: Lowest Froude number of the gait (a gallop needs speed for its flights).
+    min_froude: float = 0.0
+    #: Spine pitch amplitude (flexion and extension with the stride), radians.
+    spine_flex: float = 0.0
+    #: Amplitude of the trunk's vertical bob, size 1, metres (gaits without flight).
+    bob: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.0 < self.duty_factor < 1.0:
@@ -65,22 +93,57 @@ class Gait:
             )
         if len(self.phase_offsets) != 4:
             raise InputError(f"gait {self.name}: needs 4 phase offsets (LF, RF, LH, RH)")
+        if self.duty_fast is not None and not 0.0 < self.duty_fast < 1.0:
+            raise InputError(f"gait {self.name}: duty_fast must be in (0, 1), got {self.duty_fast}")
+
+    def duty_at(self, froude: ArrayLike) -> NDArray[np.float64]:
+        """Duty factor at Froude number ``froude``, shape of ``froude``."""
+        Fr = np.asarray(froude, dtype=float)
+        if self.duty_fast is None:
+            return np.full(Fr.shape, self.duty_factor)
+        lo, hi = self.duty_froude
+        w = np.clip((Fr - lo) / (hi - lo), 0.0, 1.0)
+        return self.duty_factor + w * (self.duty_fast - self.duty_factor)
 
 
-WALK = Gait("walk", 0.70, (0.25, 0.75, 0.0, 0.5))
-TROT = Gait("trot", 0.45, (0.0, 0.5, 0.5, 0.0), stride_coefficient=1.9)
-PACE = Gait("pace", 0.50, (0.0, 0.5, 0.0, 0.5))
-GAITS = {g.name: g for g in (WALK, TROT, PACE)}
+WALK = Gait("walk", 0.70, (0.25, 0.75, 0.0, 0.5), bob=0.008)
+TROT = Gait(
+    "trot", 0.45, (0.0, 0.5, 0.5, 0.0), stride_coefficient=1.9,
+    duty_fast=0.36, duty_froude=(1.2, 2.6), bob=0.014,
+)  # fmt: skip
+PACE = Gait("pace", 0.50, (0.0, 0.5, 0.0, 0.5), bob=0.012)
+CANTER = Gait(
+    "canter", 0.40, (0.55, 0.30, 0.25, 0.0), stride_coefficient=1.9, stride_exponent=0.4,
+    duty_fast=0.34, duty_froude=(1.5, 3.5), min_froude=1.0, spine_flex=0.08,
+)  # fmt: skip
+GALLOP = Gait(
+    "gallop", 0.32, (0.55, 0.45, 0.0, 0.10), stride_coefficient=1.9, stride_exponent=0.45,
+    duty_fast=0.20, duty_froude=(2.5, 12.0), min_froude=1.5, spine_flex=0.16,
+)  # fmt: skip
+TRANSVERSE_GALLOP = Gait(
+    "transverse-gallop", 0.32, (0.45, 0.55, 0.0, 0.10), stride_coefficient=1.9,
+    stride_exponent=0.45, duty_fast=0.20, duty_froude=(2.5, 12.0), min_froude=1.5,
+    spine_flex=0.16,
+)  # fmt: skip
+GAITS = {g.name: g for g in (WALK, TROT, PACE, CANTER, GALLOP, TRANSVERSE_GALLOP)}
+#: The gait chosen by speed: ``auto`` (see :mod:`quadwalk.gait.select`).
+AUTO = "auto"
 
 
 def get_gait(name: str | Gait) -> Gait:
-    """A gait by name (walk, trot, pace), or the gait itself."""
+    """A gait by name (walk, trot, pace, canter, gallop, transverse-gallop), or the gait."""
     if isinstance(name, Gait):
         return name
     try:
         return GAITS[name]
     except KeyError:
         raise InputError(f"unknown gait {name!r} (known: {', '.join(GAITS)})") from None
+
+
+def froude(speed: ArrayLike, hip_height: float) -> NDArray[np.float64]:
+    """Froude number ``V**2 / (g h)`` of ``speed`` (m/s) for hip height ``h`` (m)."""
+    V = np.asarray(speed, dtype=float)
+    return V * V / (G * hip_height)
 
 
 def stride_length(gait: Gait, speed: ArrayLike, hip_height: float) -> NDArray[np.float64]:

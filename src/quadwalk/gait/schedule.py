@@ -32,7 +32,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from quadwalk.errors import InputError
-from quadwalk.gait.patterns import Gait, stride_length
+from quadwalk.gait.patterns import AUTO, Gait, get_gait, stride_length
+from quadwalk.gait.select import GaitTrack, auto_index, gait_track
 from quadwalk.path.segments import Path
 
 _GRID_STEP = 0.01  # metres between samples of t(s), phi(s) and the lean
@@ -113,6 +114,11 @@ class Timeline:
         The fine grid over ``sigma`` (extending past both ends) they come from.
     body_range : (float, float)
         Where the body may be; infinite for closed paths.
+    track : GaitTrack
+        The gait along the grid (one gait, or ``auto``'s blend of several).
+    duty, offsets, gait_index : array, shape (F,), (F, 4), (F,)
+        Per frame: duty factor, phase offsets (cycles), and the index into
+        ``track.gaits`` of the dominant gait.
     """
 
     fps: float
@@ -125,6 +131,10 @@ class Timeline:
     phase_grid: NDArray[np.float64]
     sigma: NDArray[np.float64]
     body_range: tuple[float, float] = (-np.inf, np.inf)
+    track: GaitTrack | None = None
+    duty: NDArray[np.float64] | None = None
+    offsets: NDArray[np.float64] | None = None
+    gait_index: NDArray[np.intp] | None = None
 
     def s_at_phase(self, phi: ArrayLike) -> NDArray[np.float64]:
         """Body arc length where the gait phase reaches ``phi``, shape of ``phi``."""
@@ -134,7 +144,7 @@ class Timeline:
 def make_timeline(
     distance: float,
     speed: Callable[[np.ndarray], np.ndarray],
-    gait: Gait,
+    gait: Gait | str,
     hip_height: float,
     fps: float,
     pad: float,
@@ -151,6 +161,9 @@ def make_timeline(
     speed : callable
         ``V(sigma)``, m/s, vectorised; called for ``sigma`` in
         ``[-lead, distance + lead]``.
+    gait : Gait, its name, or ``"auto"``
+        ``auto`` chooses the gait along the walk by speed
+        (:mod:`quadwalk.gait.select`).
     hip_height : float
         Metres, for the stride length.
     pad : float
@@ -173,7 +186,8 @@ def make_timeline(
         raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
     ds = np.diff(s_g)
     t_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (1 / V_g[1:] + 1 / V_g[:-1]))])
-    inv_lam = 1.0 / stride_length(gait, V_g, hip_height)
+    track = gait_track(gait, _phase_hint(gait, V_g, ds, hip_height), V_g, hip_height)
+    inv_lam = track.inv_stride
     p_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv_lam[1:] + inv_lam[:-1]))])
     t_g -= np.interp(first, s_g, t_g)
     p_g -= np.interp(0.0, s_g, p_g)
@@ -184,6 +198,8 @@ def make_timeline(
     body = (0.0, distance) if lead > 0 else (-np.inf, np.inf)
     moving = (sigma > body[0]) & (sigma < body[1]) if lead > 0 else np.ones(F, bool)
     V = np.asarray(speed(np.clip(sigma, first, last)), dtype=float)
+    dominant = track.dominant()
+    nearest = np.clip(np.searchsorted(s_g, sigma), 0, len(s_g) - 1)
     return Timeline(
         fps=float(fps),
         time=time,
@@ -195,7 +211,31 @@ def make_timeline(
         phase_grid=p_g,
         sigma=sigma,
         body_range=body,
+        track=track,
+        duty=np.interp(sigma, s_g, track.duty),
+        offsets=np.stack([np.interp(sigma, s_g, track.offsets[:, k]) for k in range(4)], 1),
+        gait_index=dominant[nearest],
     )
+
+
+def _phase_hint(
+    gait: Gait | str, V_g: NDArray[np.float64], ds: NDArray[np.float64], hip_height: float
+) -> NDArray[np.float64]:
+    """Gait phase along the grid from the unblended gait of each sample (for how far a
+    transition spreads)."""
+    if gait == AUTO:
+        from quadwalk.gait.patterns import GAITS, froude
+        from quadwalk.gait.select import AUTO_GAITS
+
+        idx = auto_index(froude(V_g, hip_height))
+        lam = np.empty_like(V_g)
+        for i, name in enumerate(AUTO_GAITS):
+            m = idx == i
+            lam[m] = stride_length(GAITS[name], V_g[m], hip_height)
+    else:
+        lam = stride_length(get_gait(gait), V_g, hip_height)
+    inv = 1.0 / lam
+    return np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv[1:] + inv[:-1]))])
 
 
 def leg_footprints(path: Path, s: ArrayLike, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
@@ -258,12 +298,15 @@ class FootSchedule:
 def foot_schedule(
     path: Path,
     timeline: Timeline,
-    gait: Gait,
+    gait: Gait | None,
     footprint_x: NDArray[np.float64],
     footprint_y: NDArray[np.float64],
     clearance: float,
 ) -> FootSchedule:
     """Contact flags, footholds and foot trajectories for all frames and legs.
+
+    The duty factor and phase offsets are the timeline's (they change through
+    a gait transition); ``gait`` is not used and may be None.
 
     Parameters
     ----------
@@ -272,20 +315,27 @@ def foot_schedule(
     clearance : float
         Peak swing height, metres.
     """
-    beta = gait.duty_factor
-    off = np.asarray(gait.phase_offsets, dtype=float)
-    psi = timeline.phase[:, None] - off[None, :]  # (F, 4)
+    tl = timeline
+    beta = tl.duty[:, None]  # (F, 1)
+    psi = tl.phase[:, None] - tl.offsets  # (F, 4): each leg's own phase, increasing
     step = np.floor(psi).astype(np.intp)
     u = psi - step
     contact = u < beta
     w = np.where(contact, 0.0, (u - beta) / (1.0 - beta))
+    track = tl.track
+    psi_grid = tl.phase_grid[:, None] - track.offsets  # (G, 4)
 
     footholds, foothold_s = [], []
     first = step.min(axis=0)
     position = np.empty((*psi.shape, 3))
     for leg in range(4):
         ks = np.arange(first[leg], step[:, leg].max() + 2)
-        s_mid = timeline.s_at_phase(ks + off[leg] + 0.5 * beta)
+        # Mid-stance of step k: the leg's phase at k + half the duty factor of its
+        # touch-down (a transition changes the duty factor from step to step).
+        s_down = np.interp(ks, psi_grid[:, leg], tl.s_grid)
+        duty_k = np.interp(s_down, tl.s_grid, track.duty)
+        sigma_mid = np.interp(ks + 0.5 * duty_k, psi_grid[:, leg], tl.s_grid)
+        s_mid = np.clip(sigma_mid, *tl.body_range)
         fh = leg_footprints(path, s_mid, footprint_x[leg], footprint_y[leg])
         footholds.append(fh)
         foothold_s.append(s_mid)
