@@ -218,7 +218,7 @@ def test_walk_many_names_the_failing_dog_and_returns_nothing() -> None:
     with pytest.raises(ReachError, match=r"^dog 2: speed 2\.5 m/s"):
         walk_many(dogs)
     with pytest.raises(InputError, match=r"^dog 1: .*gait"):
-        walk_many([{"graph": example("fig2"), "gait": "gallop"}, dogs[0]])
+        walk_many([{"graph": example("fig2"), "gait": "amble"}, dogs[0]])
 
 
 # --------------------------------------------------------------------------

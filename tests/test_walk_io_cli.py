@@ -225,7 +225,8 @@ BAD_KWARGS = [
     ({"laps": 0.0}, "laps"),
     ({"laps": -2.0}, "laps"),
     ({"laps": math.nan}, "laps"),
-    ({"gait": "gallop"}, "gallop"),
+    ({"gait": "amble"}, "amble"),
+    ({"gait": "gallop"}, "too slow for a gallop"),
 ]
 
 
@@ -298,10 +299,10 @@ def test_cli_tight_radius_and_bad_files(tmp_path, capsys) -> None:
 def test_cli_unknown_gait_exit_2_no_file(tmp_path, capsys) -> None:
     out = tmp_path / "o.npz"
     with pytest.raises(SystemExit) as e:
-        main(["walk", str(EXAMPLES / "open.json"), "-o", str(out), "--gait", "gallop"])
+        main(["walk", str(EXAMPLES / "open.json"), "-o", str(out), "--gait", "amble"])
     assert e.value.code == 2
     err = capsys.readouterr().err
-    assert "gallop" in err.strip().splitlines()[-1]
+    assert "amble" in err.strip().splitlines()[-1]
     assert not out.exists()
 
 
