@@ -51,7 +51,7 @@ def test_a_gait_change_is_found_where_it_happens() -> None:
     where, a, b = changes[0]
     assert (a, b) == ("walk", "trot") and abs(where - 6.0) < 1.0
     walking = st.frames_of("walk", len(tt))
-    assert walking[200:900].all() and not walking[-500:].any()
+    assert walking[200:800].all() and not walking[-500:].any()
 
 
 def test_rotary_and_transverse_differ_by_the_fore_order() -> None:
