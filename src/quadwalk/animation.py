@@ -262,6 +262,8 @@ def load_animation(file: str | FilePath, *, budget: Budget | None = None) -> Ani
             d = {k: z[k] for k in z.files}
     except FileNotFoundError:
         raise InputError(f"{file}: no such file") from None
+    except InputError:
+        raise
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
         raise InputError(f"{file}: not a readable .npz file ({e})") from None
     F = d["time"].shape[0]
