@@ -39,8 +39,16 @@ FPS_RANGE = (1.0, 1000.0)
 SIZE_RANGE = (0.05, 20.0)
 #: Fastest straight-line speed of each gait at size 1, m/s, as
 #: :func:`quadwalk.animate.max_speed` finds it; speeds scale with sqrt(size)
-#: (Froude similarity). A test keeps the table and the bisection in step.
-FASTEST = {"walk": 1.24, "trot": 3.10, "pace": 2.07}
+#: (Froude similarity). A test keeps the table and the bisection in step (a
+#: gait missing here is only refused by the posed walk's reach check).
+FASTEST = {
+    "walk": 1.24,
+    "trot": 3.60,
+    "pace": 2.07,
+    "canter": 2.83,
+    "gallop": 2.97,
+    "transverse-gallop": 2.97,
+}
 #: Speeds beyond this many times the fastest are refused here, from the
 #: table; nearer the limit the legs' reach on the posed walk decides (a brief
 #: burst over the limit may still be walkable).
