@@ -105,7 +105,7 @@ def test_gallop_duty_falls_with_speed_and_stride_frequency_levels_off() -> None:
     g, t = GAITS["gallop"], GAITS["trot"]
     V = np.array([v_at(3.0), v_at(6.0), v_at(12.0)])
     duty = g.duty_at(froude(V, H))
-    assert np.all(np.diff(duty) < 0) and duty[0] <= 0.32 and duty[-1] >= 0.2
+    assert np.all(np.diff(duty) < 0) and duty[0] <= 0.32 and duty[-1] >= 0.15
     f_gallop = V / stride_length(g, V, H)
     f_trot = V / stride_length(t, V, H)
     # Heglund & Taylor 1988: frequency rises in the trot, nearly levels off in the gallop.

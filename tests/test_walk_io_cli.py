@@ -263,7 +263,9 @@ CLI_BAD = [
     (["--size", "-1"], "size"),
     (["--laps", "0"], "laps"),
     (["--laps", "2"], "laps"),  # open graph
-    (["--speed", "2"], "too fast"),
+    (["--speed", "2", "--gait", "walk"], "too fast for a walk"),
+    (["--speed", "9"], "too fast for a gallop"),  # auto: beyond its fastest gait
+    (["--speed", "1", "--gait", "gallop"], "too slow for a gallop"),
 ]
 
 

@@ -28,7 +28,14 @@ from numpy.typing import NDArray
 from quadwalk.animation import Animation
 from quadwalk.body.ik import JOINT_LIMITS, MAX_EXTENSION, fore_leg_ik, hind_leg_ik
 from quadwalk.body.skeleton import LEGS, Skeleton, dog_skeleton
-from quadwalk.body.torso import LEAN_RAMP_TIME, bob, smooth_lean, wrap_angle
+from quadwalk.body.torso import (
+    LEAN_RAMP_TIME,
+    ballistic_height,
+    bob,
+    smooth_lean,
+    spine_flex,
+    wrap_angle,
+)
 from quadwalk.body.transforms import (
     concatenate_quaternions as qmul,
 )
@@ -40,7 +47,7 @@ from quadwalk.body.transforms import (
 )
 from quadwalk.budget import UNLIMITED, Budget, resolve
 from quadwalk.errors import InputError
-from quadwalk.gait.patterns import Gait
+from quadwalk.gait.patterns import G, Gait, froude
 from quadwalk.gait.schedule import FootSchedule, Timeline, foot_schedule, make_timeline
 from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.path.io import path_graph_to_dict
@@ -64,7 +71,6 @@ from quadwalk.walkspec import (  # noqa: F401
 FOOTPRINT_X = np.array([0.29, 0.29, -0.28, -0.28])
 FOOTPRINT_Y = np.array([0.055, -0.055, 0.06, -0.06])
 CLEARANCE = 0.06  # peak swing height, size 1, metres
-BOB = {"walk": 0.008, "trot": 0.014, "pace": 0.012}  # amplitude, size 1, metres
 HEAD_AIM = 0.9  # the head looks at the path this far ahead of itself, size 1, m
 NECK_SHARE = (0.35, 0.35, 0.30)  # how neck1, neck2, head split the head's turn
 TAIL_LAG = 0.12  # seconds of lag added per tail joint
@@ -81,7 +87,7 @@ class Plan:
 
     path: Path
     graph: PathGraph | None
-    gait: Gait
+    gait: Gait | str  # a Gait, or "auto"
     skeleton: Skeleton
     timeline: Timeline
     feet: FootSchedule
@@ -94,6 +100,13 @@ class Plan:
     head_turn: NDArray[np.float64]  # (F,) aim yaw minus chest yaw
     tail_yaw: NDArray[np.float64]  # (F, 4)
     asked_speed: NDArray[np.float64]  # (F,) the speed profile's V(s), before any ramp
+    height: NDArray[np.float64]  # (F,) root height: the bob and any flight, metres
+    flex: NDArray[np.float64]  # (F,) spine pitch with the stride, radians, + flexed
+
+    def gait_at(self, frame: int) -> Gait:
+        """The gait of ``frame`` (the dominant one during a change)."""
+        tl = self.timeline
+        return tl.track.gaits[int(tl.gait_index[frame])]
 
 
 def plan_walk(path: Path, spec: WalkSpec, graph: PathGraph | None = None) -> Plan:
@@ -141,6 +154,7 @@ def plan_walk(path: Path, spec: WalkSpec, graph: PathGraph | None = None) -> Pla
     lag = tl.speed[:, None] * TAIL_LAG * np.arange(1, 5)
     tail_yaw = path.evaluate(tl.s[:, None] + x_tail - lag, extend=True).heading
 
+    height, flex = _trunk_motion(tl, feet, size)
     return Plan(
         path,
         graph,
@@ -157,7 +171,91 @@ def plan_walk(path: Path, spec: WalkSpec, graph: PathGraph | None = None) -> Pla
         head_turn,
         tail_yaw,
         np.asarray(spec.asked(tl.s), dtype=float),
+        height,
+        flex,
     )
+
+
+def _trunk_motion(
+    tl: Timeline, feet: FootSchedule, size: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Root height (bob of the gaits that have one, ballistic flight of those that fly)
+    and spine pitch, per frame, shapes (F,), (F,)."""
+    level = _level(tl.speed)
+    bob_amp = np.interp(tl.sigma, tl.s_grid, tl.track.bob) * size
+    crouch = np.interp(tl.sigma, tl.s_grid, tl.track.crouch) * size
+    height = bob(tl.phase, 1.0) * bob_amp * level + _flight_height(tl, feet) - crouch
+    flex_amp = np.interp(tl.sigma, tl.s_grid, tl.track.spine_flex) * level
+    flex = spine_flex(feet.leg_phase[:, 2], flex_amp)  # the left hind's own phase
+    # Extending the spine raises both girdles about the mid-back; the mid-back dips by
+    # as much, so shoulders and hips keep their height while the legs are far out.
+    height = height + FLEX_DIP * size * flex
+    return height, flex
+
+
+#: Samples per stride of the fine time grid the flight is integrated on.
+_FLIGHT_SAMPLES = 200
+#: Flights shorter than this share of a stride are where two feet swap, not flight.
+_MIN_FLIGHT = 0.01
+
+
+def _flight_height(tl: Timeline, feet: FootSchedule) -> NDArray[np.float64]:
+    """Ballistic root height of every frame, metres, shape (F,).
+
+    Flight is found from the steps themselves (touch-down and lift-off
+    phases) on a fine, uniform time grid (:data:`_FLIGHT_SAMPLES` a stride),
+    not from the frames, so the trunk's arc is the same whatever the frame
+    rate and a flight shorter than a frame is not lost.
+    """
+    rate = np.diff(tl.phase_grid) / np.maximum(np.diff(tl.t_grid), 1e-12)  # strides/s
+    period = 1.0 / max(float(np.max(rate)), 1e-3)
+    dt = period / _FLIGHT_SAMPLES
+    t0, t1 = float(tl.time[0]), float(tl.time[-1])
+    t = np.linspace(t0, t1, int(np.ceil((t1 - t0) / dt)) + 2)
+    phase = np.interp(t, tl.t_grid, tl.phase_grid)
+    down = np.zeros(len(t), bool)
+    for td, lo in zip(feet.touchdown, feet.liftoff, strict=True):
+        i = np.searchsorted(td, phase, side="right") - 1
+        down |= phase < lo[np.maximum(i, 0)]
+    # A slow gait whose feet part (a trot near standstill) is not flying; nor is any
+    # gait below Froude 1 (the standing start of a gallop): no free fall there.
+    sigma = np.interp(t, tl.t_grid, tl.s_grid)
+    fly = np.interp(sigma, tl.s_grid, tl.track.flight)
+    speed = np.interp(t, tl.time, tl.speed)
+    fly *= np.clip((froude(speed, tl.hip_height) - 1.0) / 0.5, 0.0, 1.0)
+    air = _drop_short_runs(~down & (fly >= 0.5), int(_MIN_FLIGHT * _FLIGHT_SAMPLES))
+    if not air.any():
+        return np.zeros(len(tl.time))
+    z = ballistic_height(air, 1.0 / dt, float(_FLIGHT_SAMPLES)) * fly
+    return np.interp(tl.time, t, z)
+
+
+def _drop_short_runs(mask: NDArray[np.bool_], shortest: int) -> NDArray[np.bool_]:
+    """``mask`` without its runs of True shorter than ``shortest`` samples."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    short = ends - starts < shortest
+    cut = np.zeros(len(mask) + 1, np.int64)
+    np.add.at(cut, starts[short], 1)
+    np.add.at(cut, ends[short], -1)
+    return mask & (np.cumsum(cut)[:-1] == 0)
+
+
+#: Metres (size 1) the mid-back rises per radian of spine flexion (+ flexed).
+FLEX_DIP = 0.0
+#: Share of a fore leg's swing after which its carpus is unfolded again (1: it unfolds
+#: as it lands; earlier reaches further but turns the shoulder past its limit).
+UNFOLD_AT = 1.0
+
+
+def _fold(swing: NDArray[np.float64]) -> NDArray[np.float64]:
+    """How far each fore paw is folded up, 0..1, from the swing progress (0 in stance)."""
+    return np.sin(np.pi * np.minimum(swing / UNFOLD_AT, 1.0)) ** 2
+
+
+def _level(speed: NDArray[np.float64]) -> NDArray[np.float64]:
+    top = float(speed.max()) if speed.size else 0.0
+    return speed / top if top > 0 else np.zeros_like(speed)
 
 
 def _f32(q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -197,9 +295,10 @@ def _pose(
             "tail": p.tail_yaw[b],
             "size": np.full(len(p.heading[b]), p.skeleton.size),
             "target": p.feet.position[b],
-            "fold": np.sin(np.pi * p.feet.swing[b]) ** 2,
+            "fold": _fold(p.feet.swing[b]),
             "root_pos": root_position(p, b),
             "level": gait_level(p)[b],
+            "flex": p.flex[b],
         }
         Q32[i][b], ratio[i][b] = _pose_arrays(part, sk)
 
@@ -225,10 +324,13 @@ def _pose_arrays(
     Q = np.zeros((N, J, 4))
     Q[..., 3] = 1.0
     Q[:, idx("root")] = qmul(qaxis(2, heading), qaxis(0, -lean))
-    Q[:, idx("spine_front")] = qaxis(2, spine[:, 0] - heading)
-    Q[:, idx("chest")] = qaxis(2, spine[:, 1] - spine[:, 0])
-    Q[:, idx("spine_rear")] = qaxis(2, spine[:, 2] - heading)
-    Q[:, idx("pelvis")] = qaxis(2, spine[:, 3] - spine[:, 2])
+    # The spine flexes (+: back rounded, both ends down) and extends with a bounding
+    # stride, the girdles following; the legs below reach from where they are.
+    flex = x["flex"]
+    Q[:, idx("spine_front")] = qmul(qaxis(2, spine[:, 0] - heading), qaxis(1, 0.6 * flex))
+    Q[:, idx("chest")] = qmul(qaxis(2, spine[:, 1] - spine[:, 0]), qaxis(1, 0.4 * flex))
+    Q[:, idx("spine_rear")] = qmul(qaxis(2, spine[:, 2] - heading), qaxis(1, -0.6 * flex))
+    Q[:, idx("pelvis")] = qmul(qaxis(2, spine[:, 3] - spine[:, 2]), qaxis(1, -0.4 * flex))
     nod = 0.03 * np.sin(4 * np.pi * phase) * x["level"]
     Q[:, idx("neck1")] = qmul(qaxis(2, NECK_SHARE[0] * head), qaxis(1, nod))
     Q[:, idx("neck2")] = qaxis(2, NECK_SHARE[1] * head)
@@ -288,15 +390,12 @@ def _pose_arrays(
 
 def gait_level(plan: Plan) -> NDArray[np.float64]:
     """Body speed over top speed, (F,): the bob and nod fade as the dog slows and stands."""
-    top = float(plan.timeline.speed.max())
-    return plan.timeline.speed / top if top > 0 else np.zeros_like(plan.timeline.speed)
+    return _level(plan.timeline.speed)
 
 
 def root_position(plan: Plan, frames: slice = slice(None)) -> NDArray[np.float64]:
-    """World root position of ``frames``: on the path, raised by the bob, shape (F, 3)."""
-    amp = BOB.get(plan.gait.name, 0.01) * plan.skeleton.size
-    z = bob(plan.timeline.phase[frames], amp) * gait_level(plan)[frames]
-    return np.column_stack([plan.position[frames], z])
+    """World root position of ``frames``: on the path, raised by the bob or flight, (F, 3)."""
+    return np.column_stack([plan.position[frames], plan.height[frames]])
 
 
 def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
@@ -320,23 +419,24 @@ def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
             f"(limit {np.degrees(hi):.0f}°)"
         )
     V = float(plan.timeline.speed[f])
-    v_max = max_speed(size, plan.gait)
+    gait = plan.gait_at(int(f))
+    v_max = max_speed(size, gait)
     if V > v_max:
         # Name the speed asked for, not the one the dog had reached when
         # speeding up from a standing start.
         V = float(plan.asked_speed[f])
         label = plan.path.labels[int(plan.segment[f])]
         raise ReachError(
-            f"speed {V:.3g} m/s on {label} is too fast for a {plan.gait.name} of this dog "
-            f"(size {size:g}): {need}; its fastest {plan.gait.name} is {v_max:.2g} m/s"
+            f"speed {V:.3g} m/s on {label} is too fast for a {gait.name} of this dog "
+            f"(size {size:g}): {need}; its fastest {gait.name} is {v_max:.2g} m/s"
         )
     # Fast enough for a straight line: blame the tightest arc near the frame.
     near = plan.path.evaluate(plan.timeline.s[f] + np.linspace(-size, size, 101)).segment
     j = int(near[np.argmax(np.abs(plan.path.curvature[near]))])
-    r_min = min_turning_radius(size, plan.gait, V)
+    r_min = min_turning_radius(size, gait, V)
     raise ReachError(
         f"radius {plan.path.radius[j]:.3g} m on {plan.path.labels[j]} is below this dog's "
-        f"minimum turning radius {r_min:.2g} m at {V:.3g} m/s ({plan.gait.name}, size {size:g}): "
+        f"minimum turning radius {r_min:.2g} m at {V:.3g} m/s ({gait.name}, size {size:g}): "
         f"{need}"
     )
 
@@ -422,7 +522,8 @@ def min_turning_radius(size: float, gait: Gait, speed: float) -> float:
 
 def max_speed(size: float, gait: Gait) -> float:
     """Fastest straight-line speed this dog's legs reach in ``gait``, m/s (bisection)."""
-    lo, hi = 0.05, 8.0
+    slowest = float(np.sqrt(gait.min_froude * G * HIP_HEIGHT * size)) * 1.001
+    lo, hi = max(0.05, slowest), 12.0
     line = _line_path(6.0 * size)
     for _ in range(14):
         mid = 0.5 * (lo + hi)
@@ -455,9 +556,18 @@ def _animation(plan: Plan, Q: NDArray[np.float32], meta: dict[str, Any]) -> Anim
         joint_rotation=Q,
         foot_position=plan.feet.position,
         contact=plan.feet.contact,
-        duty_factor=plan.gait.duty_factor,
-        phase_offsets=np.asarray(plan.gait.phase_offsets, dtype=float),
-        gait=plan.gait.name,
+        duty_factor=float(tl.duty[0]),
+        phase_offsets=np.asarray(
+            plan.gait.phase_offsets
+            if isinstance(plan.gait, Gait)
+            else (tl.phase[0] - plan.feet.leg_phase[0]) % 1.0,
+            dtype=float,
+        ),
+        gait=plan.gait if isinstance(plan.gait, str) else plan.gait.name,
+        gait_names=tl.track.names,
+        gait_index=tl.gait_index.astype(np.int8),
+        frame_duty=tl.duty,
+        frame_offsets=tl.phase[:, None] - plan.feet.leg_phase,
         path_json=path_json,
         meta=meta,
     )

@@ -32,9 +32,16 @@ name                shape, dtype    meaning
 ``foot_names``      (4,) str        LF, RF, LH, RH
 ``foot_position``   (F, 4, 3) f8    world paw positions, m
 ``contact``         (F, 4) bool     foot on the ground
-``duty_factor``     () f8           the gait's duty factor
+``duty_factor``     () f8           the gait's duty factor (``auto``: of the
+                                    first frame; see ``frame_duty``)
 ``phase_offsets``   (4,) f8         the gait's per-leg phase offsets, cycles
-``gait``            () str          gait name
+``gait``            () str          gait asked for: a gait name or ``auto``
+``gait_names``      (K,) str        the gaits the walk uses
+``gait_index``      (F,) i1         per frame, index into ``gait_names`` of
+                                    the gait (the dominant one in a change)
+``frame_duty``      (F,) f8         per frame, the duty factor planned
+``frame_offsets``   (F, 4) f8       per frame, the phase offsets planned
+                                    (continuous through gait changes)
 ``size``            () f8           dog size (1 = Labrador)
 ``path_json``       () str          the path graph the dog walked (JSON)
 ==================  ==============  =========================================
@@ -88,6 +95,28 @@ class Animation:
     gait: str
     path_json: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
+    gait_names: tuple[str, ...] = ()
+    gait_index: NDArray[np.int8] | None = None
+    frame_duty: NDArray[np.float64] | None = None
+    frame_offsets: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        # A file of one gait (or written before gait changes existed): one row per frame.
+        F = len(self.time)
+        if not self.gait_names:
+            object.__setattr__(self, "gait_names", (self.gait,))
+        if self.gait_index is None:
+            object.__setattr__(self, "gait_index", np.zeros(F, np.int8))
+        if self.frame_duty is None:
+            object.__setattr__(self, "frame_duty", np.full(F, float(self.duty_factor)))
+        if self.frame_offsets is None:
+            offs = np.broadcast_to(np.asarray(self.phase_offsets, float), (F, 4)).copy()
+            object.__setattr__(self, "frame_offsets", offs)
+
+    @property
+    def frame_gait(self) -> NDArray[np.str_]:
+        """Gait name per frame, shape (F,)."""
+        return np.asarray(self.gait_names)[self.gait_index]
 
     @property
     def n_frames(self) -> int:
@@ -178,6 +207,10 @@ def animation_arrays(anim: Animation, *, joint_position: bool = True) -> dict[st
         "duty_factor": np.float64(anim.duty_factor),
         "phase_offsets": anim.phase_offsets,
         "gait": np.asarray(anim.gait),
+        "gait_names": np.asarray(anim.gait_names),
+        "gait_index": np.asarray(anim.gait_index, dtype=np.int8),
+        "frame_duty": np.asarray(anim.frame_duty, dtype=np.float64),
+        "frame_offsets": np.asarray(anim.frame_offsets, dtype=np.float64),
         "size": np.float64(sk.size),
         "path_json": np.asarray(anim.path_json),
         "meta_json": np.asarray(json.dumps(anim.meta)),
@@ -270,6 +303,11 @@ def load_animation(file: str | FilePath, *, budget: Budget | None = None) -> Ani
     J = d["joint_names"].shape[0]
     if d["joint_rotation"].shape != (F, J, 4) or d["foot_position"].shape != (F, 4, 3):
         raise InputError(f"{file}: inconsistent array shapes (joint_rotation, foot_position)")
+    for name, shape in (("gait_index", (F,)), ("frame_duty", (F,)), ("frame_offsets", (F, 4))):
+        if name in d and d[name].shape != shape:
+            raise InputError(f"{file}: {name} has shape {d[name].shape}, expected {shape}")
+    if "gait_index" in d and F and not 0 <= int(d["gait_index"].max()) < len(d["gait_names"]):
+        raise InputError(f"{file}: gait_index points past gait_names")
     sk = Skeleton(
         names=tuple(str(n) for n in d["joint_names"]),
         parents=d["joint_parents"].astype(np.intp),
@@ -297,4 +335,8 @@ def load_animation(file: str | FilePath, *, budget: Budget | None = None) -> Ani
         gait=str(d["gait"]),
         path_json=str(d["path_json"]) if "path_json" in d else "",
         meta=meta,
+        gait_names=tuple(str(x) for x in d["gait_names"]) if "gait_names" in d else (),
+        gait_index=d["gait_index"].astype(np.int8) if "gait_index" in d else None,
+        frame_duty=d.get("frame_duty"),
+        frame_offsets=d.get("frame_offsets"),
     )

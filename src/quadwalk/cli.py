@@ -25,6 +25,7 @@ import numpy as np
 
 from quadwalk.budget import CLI_HINT, Budget, parse_frames, parse_memory
 from quadwalk.errors import InputError
+from quadwalk.gait.patterns import GAITS
 from quadwalk.path import Path, PathGraph, build_path, load_path_graph
 from quadwalk.path.graph import SENSE_NAMES
 from quadwalk.util import atomic_write, check_output_file
@@ -421,7 +422,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="body speed, m/s (default 1), or a profile of (arc length m: speed "
         "m/s) knots, linear between them, e.g. 0:0.8,20:1.2",
     )
-    w.add_argument("--gait", default="walk", choices=["walk", "trot", "pace"])
+    w.add_argument(
+        "--gait",
+        default="auto",
+        choices=["auto", *GAITS],
+        help="auto (default: chosen by speed, walk -> trot -> canter -> gallop, with smooth "
+        "changes), or one gait throughout",
+    )
     w.add_argument(
         "--fps", type=float, default=60.0, help="frames per second, 1..1000 (default 60)"
     )

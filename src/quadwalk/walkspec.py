@@ -22,8 +22,9 @@ from numpy.typing import NDArray
 from quadwalk.body.skeleton import dog_skeleton
 from quadwalk.budget import Budget, resolve, walk_memory
 from quadwalk.errors import InputError
-from quadwalk.gait.patterns import Gait, get_gait, stride_length
+from quadwalk.gait.patterns import AUTO, GAITS, Gait, get_gait, stride_length
 from quadwalk.gait.schedule import speed_profile
+from quadwalk.gait.select import AUTO_GAITS, check_gait_range
 from quadwalk.path.segments import Path
 
 HIP_HEIGHT = 0.37  # standing hip joint height, size 1, metres (for stride length)
@@ -43,11 +44,11 @@ SIZE_RANGE = (0.05, 20.0)
 #: gait missing here is only refused by the posed walk's reach check).
 FASTEST = {
     "walk": 1.24,
-    "trot": 3.60,
-    "pace": 2.07,
-    "canter": 2.83,
-    "gallop": 2.97,
-    "transverse-gallop": 2.97,
+    "trot": 3.63,
+    "pace": 2.14,
+    "canter": 4.23,
+    "gallop": 4.94,
+    "transverse-gallop": 4.94,
 }
 #: Speeds beyond this many times the fastest are refused here, from the
 #: table; nearer the limit the legs' reach on the posed walk decides (a brief
@@ -66,7 +67,7 @@ class ReachError(InputError):
 class WalkSpec:
     """One walk's checked arguments, derived quantities and estimated size."""
 
-    gait: Gait
+    gait: Gait | str  # a Gait, or "auto" (chosen along the walk by speed)
     fps: float  # frames per second
     laps: float
     size: float
@@ -110,10 +111,22 @@ def start_stop_speed(
     return ramped
 
 
-def fastest(gait: Gait, size: float) -> float | None:
-    """The gait's fastest straight-line speed for a dog of ``size``, m/s (None: unknown gait)."""
-    v = FASTEST.get(gait.name)
+def fastest(gait: Gait | str, size: float) -> float | None:
+    """The gait's fastest straight-line speed for a dog of ``size``, m/s (None: unknown gait);
+    ``auto``'s is its fastest gait's."""
+    v = FASTEST.get(AUTO_GAITS[-1] if gait == AUTO else gait_name(gait))
     return None if v is None else v * float(np.sqrt(size))
+
+
+def gait_name(gait: Gait | str) -> str:
+    return gait if isinstance(gait, str) else gait.name
+
+
+def longest_stride(gait: Gait | str, speed: Any, hip_height: float) -> NDArray[np.float64]:
+    """Stride length at ``speed`` (m/s); for ``auto`` the longest of the gaits it may use."""
+    if gait == AUTO:
+        return np.max([stride_length(GAITS[n], speed, hip_height) for n in AUTO_GAITS], axis=0)
+    return stride_length(gait, speed, hip_height)  # type: ignore[arg-type]
 
 
 def _in_range(name: str, value: float, lo: float, hi: float, what: str) -> None:
@@ -158,7 +171,7 @@ def walk_spec(
     """
     label = {k: k for k in ("speed", "gait", "fps", "laps", "size")} | {"path": "the path"}
     label |= dict(names or {})
-    g = get_gait(gait)
+    g: Gait | str = AUTO if gait == AUTO else get_gait(gait)
     fps = positive(label["fps"], fps)
     _in_range(label["fps"], fps, *FPS_RANGE, "frames per second")
     laps = positive(label["laps"], laps)
@@ -177,6 +190,8 @@ def walk_spec(
     probe = np.asarray(V(np.linspace(0.0, distance, _PROBE)), dtype=float)
     if not np.all(np.isfinite(probe)) or np.any(probe <= 0):
         raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
+    if isinstance(g, Gait):
+        check_gait_range(g, probe, hip_h)
     if start_stop is None:
         start_stop = not path.closed
     if start_stop and path.closed:
@@ -189,10 +204,10 @@ def walk_spec(
         body = start_stop_speed(V, distance, v0)
         # One gait cycle at the slowest speed: every leg finishes (or starts)
         # its step while the body stands.
-        lead = float(stride_length(g, v0, hip_h))
+        lead = float(stride_length(GAITS["walk"] if g == AUTO else g, v0, hip_h))
     if refuse_too_fast:
         _refuse_too_fast(path, g, size, distance, body)
-    lam_max = float(stride_length(g, probe.max(), hip_h))
+    lam_max = float(longest_stride(g, probe.max(), hip_h))
     pad = 2.0 * lam_max + 1.5 * size
     grid_step = GRID_STEP * size
 
@@ -245,7 +260,7 @@ def check_frames(spec: WalkSpec, frames: int) -> None:
 
 def _refuse_too_fast(
     path: Path,
-    g: Gait,
+    g: Gait | str,
     size: float,
     distance: float,
     V: Callable[[np.ndarray], np.ndarray],
@@ -265,15 +280,16 @@ def _refuse_too_fast(
     k = int(np.argmax(pts.curvature == 0))
     seg = int(pts.segment[k])
     v = v[fast]
+    name = AUTO_GAITS[-1] if g == AUTO else gait_name(g)
     raise ReachError(
-        f"speed {v[k]:.3g} m/s on {path.labels[seg]} is too fast for a {g.name} of this dog "
-        f"(size {size:g}): its fastest {g.name} is {top:.2g} m/s"
+        f"speed {v[k]:.3g} m/s on {path.labels[seg]} is too fast for a {name} of this dog "
+        f"(size {size:g}): its fastest {name} is {top:.2g} m/s"
     )
 
 
 def _blame(
     path: Path,
-    g: Gait,
+    g: Gait | str,
     speed: Any,
     fps: float,
     laps: float,
@@ -286,7 +302,7 @@ def _blame(
     """The argument that makes a walk too big: the one furthest from an ordinary walk
     (one lap of a 100 m path at 1 m/s and 60 fps, a dog of size 1)."""
     mean_v = distance / duration
-    ordinary_lam = float(stride_length(g, 1.0, HIP_HEIGHT * size))
+    ordinary_lam = float(longest_stride(g, 1.0, HIP_HEIGHT * size))
     constant = isinstance(speed, int | float | np.integer | np.floating)
     speed_text = f"{speed:g}" if constant else f"(mean {mean_v:.3g} m/s)"
     factors = {

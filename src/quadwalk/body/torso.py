@@ -1,4 +1,4 @@
-"""Torso motion: lean into turns, vertical bob, spine, neck, head and tail.
+"""Torso motion: lean into turns, vertical bob and flight, spine, neck, head and tail.
 
 Pure array functions; the caller samples the path and hands in arrays.
 
@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.ndimage import gaussian_filter1d
 from scipy.signal import oaconvolve
 
 from quadwalk.gait.patterns import G
@@ -66,6 +67,51 @@ def bob(phase: NDArray[np.float64], amplitude: float) -> NDArray[np.float64]:
     Lowest at mid-stance of the legs (phase 0 and 0.5 of the cycle).
     """
     return -amplitude * np.cos(4.0 * np.pi * phase)
+
+
+def ballistic_height(
+    airborne: NDArray[np.bool_], fps: float, stride_frames: float
+) -> NDArray[np.float64]:
+    """Vertical trunk offset of a gait with flight phases, metres, shape (F,).
+
+    While no foot is down the trunk is a projectile: its vertical acceleration
+    is ``-g``. The feet then give back, spread over the stance, what the
+    flight took: a constant ``+g f / (1 - f)`` with ``f`` the local share of
+    flight, so velocity and height come back to where they were every stride.
+    Height is the double integral of that acceleration with its slow drift
+    (any mean left over a stride) removed by a high-pass over
+    ``stride_frames``; a walk without flight gets zero.
+
+    Parameters
+    ----------
+    airborne : array of bool, shape (F,)
+        No foot on the ground.
+    fps : float
+        Frames per second.
+    stride_frames : float
+        Frames of one stride (the high-pass width).
+    """
+    if not airborne.any():
+        return np.zeros(len(airborne))
+    dt = 1.0 / fps
+    sigma = max(1.0, stride_frames)
+    share = np.clip(gaussian_filter1d(airborne.astype(float), sigma, mode="nearest"), 0.0, 0.9)
+    a = np.where(airborne, -G, G * share / (1.0 - share))
+    v = np.cumsum(a) * dt
+    v -= gaussian_filter1d(v, sigma, mode="nearest")
+    z = np.cumsum(v) * dt
+    return z - gaussian_filter1d(z, sigma, mode="nearest")
+
+
+def spine_flex(leg_phase: NDArray[np.float64], amplitude: NDArray[np.float64]) -> NDArray:
+    """Spine pitch with the stride of a bounding gait, radians, + flexed (back rounded).
+
+    Most flexed (gathered) just before the hind feet land, most extended half
+    a stride later, as the fore feet reach out (Hildebrand 1959 on the
+    cheetah's and the dog's gallop). ``leg_phase``: the left hind's own phase
+    (cycles, touch-down at whole numbers); ``amplitude``: radians.
+    """
+    return amplitude * np.cos(2.0 * np.pi * (leg_phase + 0.05))
 
 
 def wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -85,6 +85,9 @@ class Gait:
     spine_flex: float = 0.0
     #: Amplitude of the trunk's vertical bob, size 1, metres (gaits without flight).
     bob: float = 0.0
+    #: How much lower the trunk runs at the top of the duty range, size 1, metres (a
+    #: galloping dog runs low: its legs reach further forward and back).
+    crouch: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.0 < self.duty_factor < 1.0:
@@ -96,14 +99,36 @@ class Gait:
         if self.duty_fast is not None and not 0.0 < self.duty_fast < 1.0:
             raise InputError(f"gait {self.name}: duty_fast must be in (0, 1), got {self.duty_fast}")
 
-    def duty_at(self, froude: ArrayLike) -> NDArray[np.float64]:
-        """Duty factor at Froude number ``froude``, shape of ``froude``."""
+    def _fast_weight(self, froude: ArrayLike) -> NDArray[np.float64]:
         Fr = np.asarray(froude, dtype=float)
         if self.duty_fast is None:
-            return np.full(Fr.shape, self.duty_factor)
+            return np.zeros(Fr.shape)
         lo, hi = self.duty_froude
-        w = np.clip((Fr - lo) / (hi - lo), 0.0, 1.0)
-        return self.duty_factor + w * (self.duty_fast - self.duty_factor)
+        return np.clip((Fr - lo) / (hi - lo), 0.0, 1.0)
+
+    def duty_at(self, froude: ArrayLike) -> NDArray[np.float64]:
+        """Duty factor at Froude number ``froude``, shape of ``froude``."""
+        w = self._fast_weight(froude)
+        fast = self.duty_factor if self.duty_fast is None else self.duty_fast
+        return self.duty_factor + w * (fast - self.duty_factor)
+
+    def crouch_at(self, froude: ArrayLike) -> NDArray[np.float64]:
+        """How much lower the trunk runs at ``froude``, size 1, metres: half of
+        :attr:`crouch` at the slow end of the duty range, all of it at the fast end."""
+        return self.crouch * (0.5 + 0.5 * self._fast_weight(froude))
+
+    def flight_at(self, froude: ArrayLike) -> NDArray[np.float64]:
+        """How much the trunk flies (0..1) where the feet leave the ground at ``froude``:
+        fully in gaits without a bob (canter, gallop), in the others as their bob gives
+        way (the flying trot). A slow gait whose feet happen to part is not flying."""
+        if self.bob == 0.0:
+            return np.ones(np.shape(froude))
+        return self._fast_weight(froude)
+
+    def bob_at(self, froude: ArrayLike) -> NDArray[np.float64]:
+        """Bob amplitude at ``froude``, size 1, metres: it gives way to ballistic flight as
+        the duty factor falls (the flying trot)."""
+        return self.bob * (1.0 - self._fast_weight(froude))
 
 
 WALK = Gait("walk", 0.70, (0.25, 0.75, 0.0, 0.5), bob=0.008)
@@ -114,16 +139,16 @@ TROT = Gait(
 PACE = Gait("pace", 0.50, (0.0, 0.5, 0.0, 0.5), bob=0.012)
 CANTER = Gait(
     "canter", 0.40, (0.55, 0.30, 0.25, 0.0), stride_coefficient=1.9, stride_exponent=0.4,
-    duty_fast=0.34, duty_froude=(1.5, 3.5), min_froude=1.0, spine_flex=0.08,
+    duty_fast=0.30, duty_froude=(1.5, 3.5), min_froude=1.0, spine_flex=0.08, crouch=0.05,
 )  # fmt: skip
 GALLOP = Gait(
     "gallop", 0.32, (0.55, 0.45, 0.0, 0.10), stride_coefficient=1.9, stride_exponent=0.45,
-    duty_fast=0.20, duty_froude=(2.5, 12.0), min_froude=1.5, spine_flex=0.16,
+    duty_fast=0.16, duty_froude=(2.5, 10.0), min_froude=1.5, spine_flex=0.16, crouch=0.10,
 )  # fmt: skip
 TRANSVERSE_GALLOP = Gait(
     "transverse-gallop", 0.32, (0.45, 0.55, 0.0, 0.10), stride_coefficient=1.9,
-    stride_exponent=0.45, duty_fast=0.20, duty_froude=(2.5, 12.0), min_froude=1.5,
-    spine_flex=0.16,
+    stride_exponent=0.45, duty_fast=0.16, duty_froude=(2.5, 10.0), min_froude=1.5,
+    spine_flex=0.16, crouch=0.10,
 )  # fmt: skip
 GAITS = {g.name: g for g in (WALK, TROT, PACE, CANTER, GALLOP, TRANSVERSE_GALLOP)}
 #: The gait chosen by speed: ``auto`` (see :mod:`quadwalk.gait.select`).

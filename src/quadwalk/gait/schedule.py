@@ -119,6 +119,8 @@ class Timeline:
     duty, offsets, gait_index : array, shape (F,), (F, 4), (F,)
         Per frame: duty factor, phase offsets (cycles), and the index into
         ``track.gaits`` of the dominant gait.
+    hip_height : float
+        The dog's hip height, metres (for Froude numbers).
     """
 
     fps: float
@@ -135,6 +137,7 @@ class Timeline:
     duty: NDArray[np.float64] | None = None
     offsets: NDArray[np.float64] | None = None
     gait_index: NDArray[np.intp] | None = None
+    hip_height: float = 0.37
 
     def s_at_phase(self, phi: ArrayLike) -> NDArray[np.float64]:
         """Body arc length where the gait phase reaches ``phi``, shape of ``phi``."""
@@ -215,6 +218,7 @@ def make_timeline(
         duty=np.interp(sigma, s_g, track.duty),
         offsets=np.stack([np.interp(sigma, s_g, track.offsets[:, k]) for k in range(4)], 1),
         gait_index=dominant[nearest],
+        hip_height=float(hip_height),
     )
 
 
@@ -285,6 +289,11 @@ class FootSchedule:
         Body arc length at each foothold's mid-stance, metres.
     first_step : array of int, shape (4,)
         Step number of ``footholds[l][0]``.
+    touchdown, liftoff : list of array, shape (K_l,), one per leg
+        Gait phase (cycles) of each step's touch-down and lift-off.
+    leg_phase : array, shape (F, 4)
+        Each leg's own phase, cycles: whole numbers at touch-down, ``k + duty``
+        at lift-off; ``phase - leg_phase`` is the phase offset it keeps.
     """
 
     position: NDArray[np.float64]
@@ -293,6 +302,51 @@ class FootSchedule:
     footholds: list[NDArray[np.float64]]
     foothold_s: list[NDArray[np.float64]]
     first_step: NDArray[np.intp]
+    touchdown: list[NDArray[np.float64]] | None = None
+    liftoff: list[NDArray[np.float64]] | None = None
+    leg_phase: NDArray[np.float64] | None = None
+
+
+#: Shortest swing, as a share of the gait's own (1 - duty) cycles: a leg changing its
+#: phase offset in a gait transition does it in swing, by landing earlier or later,
+#: never by a longer or shorter stance (which would stretch it or make it slide).
+SWING_MIN = 0.6
+
+
+def step_phases(
+    phase_grid: NDArray[np.float64],
+    offsets: NDArray[np.float64],
+    duty: NDArray[np.float64],
+    phase_range: tuple[float, float],
+) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+    """One leg's steps: step numbers, touch-down and lift-off phases, shapes (K,).
+
+    Step ``k`` lands at the phase ``TD`` where ``TD - offset(TD) = k`` and
+    lifts off ``duty(TD)`` cycles later, so every stance lasts exactly its
+    duty factor in phase. When the offset moves (a gait change) the swing
+    before a step takes up the difference, but it never shrinks below
+    :data:`SWING_MIN` of its own length: a leg that would have to hurry more
+    lands a little late and catches up over the next steps.
+
+    Parameters
+    ----------
+    phase_grid : array, shape (G,)
+        Gait phase along the timeline grid, increasing.
+    offsets, duty : array, shape (G,)
+        The leg's phase offset and the duty factor along the grid.
+    phase_range : (float, float)
+        Phases the steps must cover.
+    """
+    lo, hi = phase_range
+    ks = np.arange(int(np.floor(lo - offsets.max())) - 1, int(np.ceil(hi - offsets.min())) + 2)
+    td = ks + np.interp(ks + offsets[0], phase_grid, offsets)
+    for _ in range(4):  # fixed point of TD = k + offset(TD); |d offset / d phase| < 1
+        td = ks + np.interp(td, phase_grid, offsets)
+    d = np.interp(td, phase_grid, duty)
+    least = d + SWING_MIN * (1.0 - d)  # touch-down to the next, at the least
+    before = np.concatenate([[0.0], np.cumsum(least[:-1])])
+    td = np.maximum.accumulate(td - before) + before
+    return ks, td, td + d
 
 
 def foot_schedule(
@@ -305,8 +359,9 @@ def foot_schedule(
 ) -> FootSchedule:
     """Contact flags, footholds and foot trajectories for all frames and legs.
 
-    The duty factor and phase offsets are the timeline's (they change through
-    a gait transition); ``gait`` is not used and may be None.
+    Steps come from :func:`step_phases` on the timeline's gait track (duty
+    factor and phase offsets change through a gait transition); ``gait`` is
+    not used and may be None.
 
     Parameters
     ----------
@@ -316,39 +371,46 @@ def foot_schedule(
         Peak swing height, metres.
     """
     tl = timeline
-    beta = tl.duty[:, None]  # (F, 1)
-    psi = tl.phase[:, None] - tl.offsets  # (F, 4): each leg's own phase, increasing
-    step = np.floor(psi).astype(np.intp)
-    u = psi - step
-    contact = u < beta
-    w = np.where(contact, 0.0, (u - beta) / (1.0 - beta))
     track = tl.track
-    psi_grid = tl.phase_grid[:, None] - track.offsets  # (G, 4)
-
-    footholds, foothold_s = [], []
-    first = step.min(axis=0)
-    position = np.empty((*psi.shape, 3))
+    phi = tl.phase
+    F = len(phi)
+    span = (float(phi.min()), float(phi.max()))
+    contact = np.empty((F, 4), bool)
+    w = np.empty((F, 4))
+    leg_phase = np.empty((F, 4))
+    position = np.empty((F, 4, 3))
+    footholds, foothold_s, firsts, tds, los = [], [], [], [], []
     for leg in range(4):
-        ks = np.arange(first[leg], step[:, leg].max() + 2)
-        # Mid-stance of step k: the leg's phase at k + half the duty factor of its
-        # touch-down (a transition changes the duty factor from step to step).
-        s_down = np.interp(ks, psi_grid[:, leg], tl.s_grid)
-        duty_k = np.interp(s_down, tl.s_grid, track.duty)
-        sigma_mid = np.interp(ks + 0.5 * duty_k, psi_grid[:, leg], tl.s_grid)
+        ks, td, lo = step_phases(tl.phase_grid, track.offsets[:, leg], track.duty, span)
+        i = np.searchsorted(td, phi, side="right") - 1  # the step under way
+        down = phi < lo[i]
+        gap = td[i + 1] - lo[i]
+        wl = np.where(down, 0.0, (phi - lo[i]) / gap)
+        leg_phase[:, leg] = ks[i] + np.where(
+            down, phi - td[i], (lo[i] - td[i]) + wl * (1.0 - (lo[i] - td[i]))
+        )
+        # Each foothold is the leg's nominal footprint at the body position of mid-stance.
+        sigma_mid = np.interp(0.5 * (td + lo), tl.phase_grid, tl.s_grid)
         s_mid = np.clip(sigma_mid, *tl.body_range)
         fh = leg_footprints(path, s_mid, footprint_x[leg], footprint_y[leg])
-        footholds.append(fh)
-        foothold_s.append(s_mid)
-        i = step[:, leg] - first[leg]
         a, b = fh[i], fh[i + 1]
         # Where the body stands (a standing start or stop) consecutive
         # footholds coincide: the foot stays down instead of stepping in place.
-        still = ~contact[:, leg] & np.all(a == b, axis=-1)
-        contact[:, leg] |= still
-        w[:, leg] = np.where(still, 0.0, w[:, leg])
-        blend = min_jerk(w[:, leg])[:, None]
+        still = ~down & np.all(a == b, axis=-1)
+        down |= still
+        wl = np.where(still, 0.0, wl)
+        blend = min_jerk(wl)[:, None]
         position[:, leg, :2] = a + blend * (b - a)
-        position[:, leg, 2] = clearance * swing_bump(w[:, leg])
+        position[:, leg, 2] = clearance * swing_bump(wl)
+        contact[:, leg], w[:, leg] = down, wl
+        footholds.append(fh)
+        foothold_s.append(s_mid)
+        firsts.append(ks[0])
+        tds.append(td)
+        los.append(lo)
     # Stance feet sit exactly on their foothold (blend = 0 gives a + 0 * (b - a),
-    # which is a to the last bit, but make it explicit).
-    return FootSchedule(position, contact, w, footholds, foothold_s, first)
+    # which is a to the last bit).
+    return FootSchedule(
+        position, contact, w, footholds, foothold_s, np.asarray(firsts, np.intp), tds, los,
+        leg_phase,
+    )  # fmt: skip

@@ -67,8 +67,11 @@ class GaitTrack:
         Touch-down phase offsets of LF, RF, LH, RH, cycles (not wrapped).
     inv_stride : array, shape (G,)
         1 / stride length, 1/m: the phase advances by it per metre.
-    spine_flex, bob : array, shape (G,)
-        Blended spine pitch amplitude (rad) and vertical bob (size 1, m).
+    spine_flex, bob, crouch : array, shape (G,)
+        Blended spine pitch amplitude (rad), vertical bob and how much lower
+        the trunk runs (size 1, m).
+    flight : array, shape (G,)
+        How much the trunk flies, 0..1, where no foot is down.
     """
 
     gaits: tuple[Gait, ...]
@@ -78,6 +81,8 @@ class GaitTrack:
     inv_stride: NDArray[np.float64]
     spine_flex: NDArray[np.float64]
     bob: NDArray[np.float64]
+    crouch: NDArray[np.float64]
+    flight: NDArray[np.float64]
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -162,9 +167,15 @@ def gait_track(
     offs = np.stack(_aligned(gaits))  # (K, 4)
     duty = np.zeros(len(speed))
     inv = np.zeros(len(speed))
+    bob = np.zeros(len(speed))
+    crouch = np.zeros(len(speed))
+    flight = np.zeros(len(speed))
     for k, g in enumerate(gaits):
         duty += weight[:, k] * g.duty_at(fr)
         inv += weight[:, k] / stride_length(g, speed, hip_height)
+        bob += weight[:, k] * g.bob_at(fr)
+        crouch += weight[:, k] * g.crouch_at(fr)
+        flight += weight[:, k] * g.flight_at(fr)
     return GaitTrack(
         gaits=tuple(gaits),
         weight=weight,
@@ -172,7 +183,9 @@ def gait_track(
         offsets=weight @ offs,
         inv_stride=inv,
         spine_flex=weight @ np.array([g.spine_flex for g in gaits]),
-        bob=weight @ np.array([g.bob for g in gaits]),
+        bob=bob,
+        crouch=crouch,
+        flight=flight,
     )
 
 
