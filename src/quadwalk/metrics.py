@@ -11,7 +11,10 @@ written by anyone can be checked. Hard limits make ``quadwalk check`` exit 1.
 * lean error: lean against eq. 5, ``atan(V^2 kappa / g)``, on steady arcs;
 * step direction error: each step's chord against half the heading swept
   (eq. 4), for steps whose footholds lie on the same arc;
-* duty factor and phase offsets measured per leg against the gait's;
+* duty factor and phase offsets measured per stride against the plan's, every
+  stride's gait named from its footfalls (:mod:`quadwalk.strides`) against
+  the planned gait, and per gait its strides, duty factor, flight and
+  stride frequency against speed, and the transitions;
 * feet on the ground (fewest) and static stability margin: signed distance of
   the body centre's ground projection to the support polygon (+ inside);
 * joint angles against the anatomical limits; largest joint angular velocity.
@@ -32,6 +35,7 @@ from quadwalk.body.torso import LEAN_RAMP_TIME, steady_lean, wrap_angle
 from quadwalk.path.graph import build_path
 from quadwalk.path.io import path_graph_from_dict
 from quadwalk.path.segments import Path
+from quadwalk.strides import strides, transitions
 
 # A joint "pops" when it turns faster than any swing needs: 3000 deg/s is 50
 # degrees in one frame at 60 fps. Swing-phase carpal folding peaks near 2000.
@@ -175,6 +179,99 @@ def gait_timing(anim: Animation) -> tuple[NDArray, NDArray]:
     return duty, offs
 
 
+def _walking_frames(anim: Animation) -> NDArray[np.bool_]:
+    """Frames of strides the classifier names walks (a walk file: every frame)."""
+    if set(anim.gait_names) == {"walk"}:
+        return np.ones(anim.n_frames, bool)
+    st = strides(anim.contact, anim.time, anim.speed)
+    return st.frames_of("walk", anim.n_frames)
+
+
+def gait_metrics(anim: Animation) -> list[Metric]:
+    """Timing against the plan, and what each gait of the walk measures, stride by stride.
+
+    * duty factor and phase offset errors: each steady stride's measured duty
+      factors and limb phases against the planned ones at its start (strides
+      within two strides of a planned gait change are left out: the legs
+      retime there by design);
+    * gait classification: the share of those strides whose footfalls the
+      classifier (:mod:`quadwalk.strides`) names other than the plan's gait;
+    * per gait: strides, duty factor, flight, stride frequency against speed;
+    * the transitions, where the classified gait changes.
+    """
+    out: list[Metric] = []
+    st = strides(anim.contact, anim.time, anim.speed)
+    by_phase = strides(anim.contact, anim.time, anim.speed, clock=anim.phase)
+    if len(st) == 0:
+        return out
+    planned = anim.frame_gait
+    idx = anim.gait_index.astype(np.int64)
+    changes = np.flatnonzero(np.diff(idx) != 0) + 1
+    mid = (st.start + st.end) // 2
+    # Strides more than two strides away from a planned change.
+    if changes.size:
+        near = np.abs(mid[:, None] - changes[None, :]).min(axis=1)
+        steady = near > 2 * (st.end - st.start)
+    else:
+        steady = np.ones(len(st), bool)
+    steady &= anim.speed[st.start] > 0  # not standing
+    # Each leg's planned duty factor at its own touch-down within the stride.
+    td = st.start[:, None] + np.round(np.nan_to_num(st.limb_phase) * (st.end - st.start)[:, None])
+    duty_plan = anim.frame_duty[np.clip(td.astype(np.int64), 0, anim.n_frames - 1)]
+    offs = anim.frame_offsets[st.start]
+    phase_plan = (offs - offs[:, [2]]) % 1.0  # after the left hind, as measured
+    if steady.any():
+        # Events are known to a frame: the coarsest-sampled stride sets the tolerance.
+        tol = 1.5 / float((st.end - st.start)[steady].min())
+        derr = np.abs(by_phase.duty - duty_plan)[steady]
+        perr = np.abs((by_phase.limb_phase - phase_plan + 0.5) % 1.0 - 0.5)[steady]
+        worst = int(np.argmax(derr.max(axis=1)))
+        out.append(
+            Metric(
+                "duty factor error", float(derr.max()), "cycle", tol,
+                f"{int(steady.sum())} steady strides; worst measured "
+                + " ".join(f"{LEGS[i]}={by_phase.duty[steady][worst, i]:.3f}" for i in range(4))
+                + f" (plan {duty_plan[steady][worst].mean():.3f})",
+            )
+        )  # fmt: skip
+        out.append(
+            Metric(
+                "phase offset error", float(np.nanmax(perr)), "cycle", tol,
+                "limb phases after LH, measured against planned",
+            )
+        )  # fmt: skip
+        plan_name = planned[mid][steady]
+        named = st.gait[steady]
+        wrong = (named != plan_name) & (named != "transition")
+        out.append(
+            Metric(
+                "gait classification error", float(wrong.mean()), "share", 0.0,
+                f"{int(wrong.sum())} of {int(steady.sum())} steady strides named other than "
+                "planned by their footfalls",
+            )
+        )  # fmt: skip
+    for name in dict.fromkeys(st.gait):
+        if name == "transition":
+            continue
+        k = st.gait == name
+        f, v = st.frequency[k], st.speed[k]
+        out.append(
+            Metric(
+                f"{name}: strides", float(k.sum()), "", None,
+                f"duty {st.duty[k].mean():.2f}, flight {st.flight[k].mean():.0%}, "
+                f"{f.min():.2f}-{f.max():.2f} Hz at {v.min():.2f}-{v.max():.2f} m/s",
+            )
+        )  # fmt: skip
+    moves = transitions(st, anim.s)
+    out.append(
+        Metric(
+            "gait transitions", float(len(moves)), "", None,
+            ", ".join(f"{a}->{b} at {s:.1f} m" for s, a, b in moves) or "none",
+        )
+    )  # fmt: skip
+    return out
+
+
 def stability(anim: Animation) -> tuple[NDArray, NDArray]:
     """Feet down and static stability margin per frame, shapes (F,), (F,) metres.
 
@@ -302,33 +399,8 @@ def check(anim: Animation) -> Report:
                 )
             )
     m.append(Metric("largest lean", float(np.degrees(np.abs(anim.lean).max())), "deg"))
-    duty, offs = gait_timing(anim)
-    cycle_frames = anim.fps / max(float(np.median(np.gradient(anim.phase) * anim.fps)), 1e-9)
-    tol = 1.5 / cycle_frames  # sampling: events are known to a frame
-    derr = np.nanmax(np.abs(duty - anim.duty_factor))
-    m.append(
-        Metric(
-            "duty factor error",
-            float(derr),
-            "cycle",
-            tol,
-            "measured "
-            + " ".join(f"{LEGS[i]}={duty[i]:.3f}" for i in range(4))
-            + f" (gait {anim.duty_factor:.3f})",
-        )
-    )
-    oerr = np.nanmax(np.abs(wrap_angle(2 * np.pi * (offs - anim.phase_offsets)))) / (2 * np.pi)
-    m.append(
-        Metric(
-            "phase offset error",
-            float(oerr),
-            "cycle",
-            tol,
-            "measured " + " ".join(f"{LEGS[i]}={offs[i]:.3f}" for i in range(4)),
-        )
-    )
+    m.extend(gait_metrics(anim))
     n, margin = stability(anim)
-    need = 2 if anim.gait == "walk" else 0
     m.append(
         Metric(
             "fewest feet down",
@@ -338,10 +410,15 @@ def check(anim: Animation) -> Report:
             f"mean {n.mean():.2f}; walk needs >= 2",
         )
     )
-    if need:
+    walking = _walking_frames(anim)
+    if walking.any():
+        short = max(0, 2 - int(n[walking].min()))
         m.append(
-            Metric("walk: feet-down shortfall", float(max(0, need - int(n.min()))), "feet", 0.0)
-        )
+            Metric(
+                "walk: feet-down shortfall", float(short), "feet", 0.0,
+                f"{int(walking.sum())} frames of walking strides",
+            )
+        )  # fmt: skip
     stable = margin[n >= 3]
     m.append(
         Metric(

@@ -117,7 +117,10 @@ def classify(duty: NDArray[np.float64], limb_phase: NDArray[np.float64]) -> NDAr
 
 
 def strides(
-    contact: NDArray[np.bool_], time: NDArray[np.float64], speed: NDArray[np.float64]
+    contact: NDArray[np.bool_],
+    time: NDArray[np.float64],
+    speed: NDArray[np.float64],
+    clock: NDArray[np.float64] | None = None,
 ) -> Strides:
     """Split a walk into strides at left-hind touch-downs and classify each.
 
@@ -127,7 +130,12 @@ def strides(
         LF, RF, LH, RH on the ground.
     time, speed : array, shape (F,)
         Seconds; body speed, m/s.
+    clock : array, shape (F,), optional
+        What duty factors and limb phases are shares of (default ``time``);
+        the gait phase measures them as a plan states them, whatever the
+        acceleration within a stride.
     """
+    clock = time if clock is None else clock
     F = len(time)
     x = contact[:, _LH].astype(np.int8)
     td = np.flatnonzero(np.diff(x) == 1) + 1
@@ -136,22 +144,24 @@ def strides(
         return Strides(np.zeros(0, np.intp), np.zeros(0, np.intp), np.zeros(0, "<U17"), empty,
                        empty.copy(), np.zeros(0), np.zeros(0), np.zeros(0))  # fmt: skip
     start, end = td[:-1], td[1:]
-    t0 = 0.5 * (time[start] + time[start - 1])
-    t1 = 0.5 * (time[end] + time[end - 1])
-    T = t1 - t0
-    # Stance frames per stride and leg, by cumulative sums (no loop over strides).
-    cs = np.vstack([np.zeros((1, 4)), np.cumsum(contact, axis=0)])
-    duty = (cs[end] - cs[start]) / (end - start)[:, None]
-    airborne = np.concatenate([[0], np.cumsum(~contact.any(axis=1))])
-    flight = (airborne[end] - airborne[start]) / (end - start)
+    T = 0.5 * (time[end] + time[end - 1]) - 0.5 * (time[start] + time[start - 1])
+    c0 = 0.5 * (clock[start] + clock[start - 1])
+    C = 0.5 * (clock[end] + clock[end - 1]) - c0
+    # Stance per stride and leg in clock units, by cumulative sums (no loop over
+    # strides): each frame stands for the clock from halfway to its neighbours.
+    dc = np.gradient(clock)
+    cs = np.vstack([np.zeros((1, 4)), np.cumsum(contact * dc[:, None], axis=0)])
+    duty = (cs[end] - cs[start]) / C[:, None]
+    airborne = np.concatenate([[0], np.cumsum(~contact.any(axis=1) * dc)])
+    flight = (airborne[end] - airborne[start]) / C
     limb = np.zeros((len(start), 4))
-    for leg, tds in enumerate(_touchdowns(contact, time)):
+    for leg, tds in enumerate(_touchdowns(contact, clock)):
         if leg == _LH:
             continue
         # The leg's first touch-down at or after the stride's start.
-        j = np.searchsorted(tds, t0 - 1e-12)
+        j = np.searchsorted(tds, c0 - 1e-12)
         ok = j < len(tds)
-        limb[:, leg] = np.where(ok, (tds[np.minimum(j, len(tds) - 1)] - t0) / T % 1.0, np.nan)
+        limb[:, leg] = np.where(ok, (tds[np.minimum(j, len(tds) - 1)] - c0) / C % 1.0, np.nan)
     cv = np.concatenate([[0.0], np.cumsum(speed)])
     v = (cv[end] - cv[start]) / (end - start)
     gait = classify(duty, np.nan_to_num(limb))

@@ -44,11 +44,11 @@ SIZE_RANGE = (0.05, 20.0)
 #: gait missing here is only refused by the posed walk's reach check).
 FASTEST = {
     "walk": 1.24,
-    "trot": 3.63,
-    "pace": 2.14,
-    "canter": 4.23,
-    "gallop": 4.94,
-    "transverse-gallop": 4.94,
+    "trot": 3.00,
+    "pace": 2.07,
+    "canter": 4.13,
+    "gallop": 4.21,
+    "transverse-gallop": 4.21,
 }
 #: Speeds beyond this many times the fastest are refused here, from the
 #: table; nearer the limit the legs' reach on the posed walk decides (a brief
