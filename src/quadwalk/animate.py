@@ -209,9 +209,11 @@ def _flight_height(tl: Timeline, feet: FootSchedule) -> NDArray[np.float64]:
     """
     rate = np.diff(tl.phase_grid) / np.maximum(np.diff(tl.t_grid), 1e-12)  # strides/s
     period = 1.0 / max(float(np.max(rate)), 1e-3)
-    dt = period / _FLIGHT_SAMPLES
-    t0, t1 = float(tl.time[0]), float(tl.time[-1])
-    t = np.linspace(t0, t1, int(np.ceil((t1 - t0) / dt)) + 2)
+    # The frames are samples of the fine grid (m per frame), so the height at a frame
+    # is the integrated one, not an interpolation between samples.
+    m = max(1, int(np.ceil(_FLIGHT_SAMPLES / (period * tl.fps))))
+    dt = 1.0 / (tl.fps * m)
+    t = tl.time[0] + np.arange((len(tl.time) - 1) * m + 1) * dt
     phase = np.interp(t, tl.t_grid, tl.phase_grid)
     down = np.zeros(len(t), bool)
     for td, lo in zip(feet.touchdown, feet.liftoff, strict=True):
@@ -227,7 +229,7 @@ def _flight_height(tl: Timeline, feet: FootSchedule) -> NDArray[np.float64]:
     if not air.any():
         return np.zeros(len(tl.time))
     z = ballistic_height(air, 1.0 / dt, float(_FLIGHT_SAMPLES)) * fly
-    return np.interp(tl.time, t, z)
+    return z[::m]
 
 
 def _drop_short_runs(mask: NDArray[np.bool_], shortest: int) -> NDArray[np.bool_]:

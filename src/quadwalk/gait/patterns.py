@@ -134,7 +134,7 @@ class Gait:
 WALK = Gait("walk", 0.70, (0.25, 0.75, 0.0, 0.5), bob=0.008)
 TROT = Gait(
     "trot", 0.45, (0.0, 0.5, 0.5, 0.0), stride_coefficient=1.9,
-    duty_fast=0.36, duty_froude=(1.2, 2.6), bob=0.014,
+    duty_fast=0.36, duty_froude=(1.2, 2.2), bob=0.014,
 )  # fmt: skip
 PACE = Gait("pace", 0.50, (0.0, 0.5, 0.0, 0.5), bob=0.012)
 CANTER = Gait(
