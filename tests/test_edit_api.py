@@ -356,8 +356,12 @@ def test_cli_edit_prints_the_url_and_serves() -> None:
     try:
         line = p.stdout.readline()
         assert line.startswith("quadwalk editor on http://127.0.0.1:"), line
-        url = line.split()[3]
-        with urllib.request.urlopen(url + "api/examples", timeout=30) as resp:
+        url = line.split()[3]  # http://127.0.0.1:PORT/?token=...
+        base, token = url.split("?token=")
+        req = urllib.request.Request(
+            base + "api/examples", headers={"Authorization": f"token {token}"}
+        )
+        with urllib.request.urlopen(req, timeout=30) as resp:
             assert json.load(resp)["initial"] == "fig2"
     finally:
         p.terminate()

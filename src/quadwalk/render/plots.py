@@ -166,7 +166,7 @@ def save_figure(fig: Figure, out: str | FilePath) -> None:
 
 #: Leg colours: left warm, right cool; fore legs darker than hind legs.
 LEG_COLORS = {"LF": "#c0392b", "RF": "#1f5fa8", "LH": "#f39c12", "RH": "#31b5c9"}
-PLOT_KINDS = ("path", "footprints", "gait", "lean", "stride", "stick")
+PLOT_KINDS = ("path", "footprints", "gait", "speed", "lean", "stride", "stick")
 G = 9.81
 
 
@@ -276,41 +276,112 @@ def plot_footprints(anim: Animation, ax: Axes | None = None, *, window: float = 
     return ax
 
 
-def plot_gait(anim: Animation, ax: Axes | None = None, *, cycles: float = 4.0) -> Axes:
-    """Hildebrand-style footfall diagram: one row per leg (LF RF LH RH), dark
-    bars while the foot is on the ground, over ``cycles`` gait cycles from the
-    first full cycle."""
-    if ax is None:
-        _, ax = _new_figure((10.0, 3.6))
-    t = anim.time
+#: Colour of each gait in the speed and footfall plots.
+GAIT_COLORS = {
+    "walk": "#4c9be8", "trot": "#59b36b", "pace": "#9b6bd1", "canter": "#f0a33a",
+    "gallop": "#e0533d", "transverse-gallop": "#b8336a", "transition": "#bbbbbb",
+}  # fmt: skip
+
+
+def _gait_window(anim: Animation, cycles: float) -> slice:
+    """Frames of ``cycles`` gait cycles: from the first full cycle, or, when the gait
+    changes, around the first change (a third of the window before it)."""
     phase = anim.phase
-    t0_i = int(np.searchsorted(phase, np.floor(phase[0]) + 1.0))
-    if t0_i >= len(t) - 1:
+    change = np.flatnonzero(np.diff(anim.gait_index.astype(np.int64)) != 0)
+    if change.size:
+        p0 = phase[change[0] + 1] - cycles / 3.0
+        t0_i = int(np.searchsorted(phase, max(p0, phase[0])))
+    else:
+        t0_i = int(np.searchsorted(phase, np.floor(phase[0]) + 1.0))
+    if t0_i >= len(phase) - 1:
         t0_i = 0
     t1_i = int(np.searchsorted(phase, phase[t0_i] + cycles))
-    t1_i = min(max(t1_i, t0_i + 2), len(t))
-    sl = slice(t0_i, t1_i)
-    tt = t[sl]
+    return slice(t0_i, min(max(t1_i, t0_i + 2), len(phase)))
+
+
+def plot_gait(anim: Animation, ax: Axes | None = None, *, cycles: float | None = None) -> Axes:
+    """Hildebrand-style footfall diagram: one row per leg (LF RF LH RH), dark
+    bars while the foot is on the ground, over ``cycles`` gait cycles (default 4,
+    or 7 around the first gait change, shaded by the planned gait)."""
+    changes = len(set(anim.gait_index.tolist())) > 1
+    cycles = cycles if cycles is not None else (7.0 if changes else 4.0)
+    if ax is None:
+        _, ax = _new_figure((10.0, 3.6))
+    sl = _gait_window(anim, cycles)
+    tt = anim.time[sl]
     dt = 1.0 / anim.fps
-    for row in range(len(LEGS)):
+    rows = len(LEGS)
+    for row in range(rows):
         c = np.asarray(anim.contact[sl, row], bool)
         x = np.concatenate([[False], c, [False]]).astype(np.int8)
         d = np.diff(x)
         start, end = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
         bars = [(tt[a], tt[b - 1] - tt[a] + dt) for a, b in zip(start, end, strict=True)]
-        y = len(LEGS) - 1 - row
+        y = rows - 1 - row
         ax.broken_barh(bars, (y - 0.35, 0.7), facecolors="#2b2b2b")
         ax.broken_barh(
             [(tt[0], tt[-1] - tt[0] + dt)], (y - 0.35, 0.7), facecolors="#ececec", zorder=0
         )
-    ax.set_yticks(range(len(LEGS)), list(reversed(LEGS)))
+    if changes:
+        names = anim.frame_gait[sl]
+        edges = np.flatnonzero(names[1:] != names[:-1]) + 1
+        for a, b in zip(np.r_[0, edges], np.r_[edges, len(names)], strict=True):
+            ax.axvspan(tt[a], tt[b - 1] + dt, ymin=0.96, ymax=1.0, lw=0,
+                       color=GAIT_COLORS.get(str(names[a]), "#888888"))  # fmt: skip
+            ax.text(0.5 * (tt[a] + tt[b - 1]), rows - 0.45, str(names[a]), ha="center",
+                    va="bottom", fontsize=8)  # fmt: skip
+    ax.set_yticks(range(rows), list(reversed(LEGS)))
     ax.set_xlim(tt[0], tt[-1] + dt)
+    ax.set_ylim(-0.6, rows - 0.1 + (0.35 if changes else 0.0))
     ax.set_xlabel("time (s)")
-    off = " ".join(f"{leg} {o:.2f}" for leg, o in zip(LEGS, anim.phase_offsets, strict=True))
-    ax.set_title(
-        f"Footfall diagram ({anim.gait}): duty factor {anim.duty_factor:.2f}; "
-        f"phase offsets {off} (stance dark)"
-    )
+    if changes:
+        ax.set_title(
+            f"Footfall diagram ({anim.gait}): {' -> '.join(dict.fromkeys(anim.frame_gait[sl]))}"
+            f"; duty factor {anim.frame_duty[sl][0]:.2f} -> {anim.frame_duty[sl][-1]:.2f}"
+            " (stance dark)"
+        )
+    else:
+        off = " ".join(f"{leg} {o:.2f}" for leg, o in zip(LEGS, anim.phase_offsets, strict=True))
+        ax.set_title(
+            f"Footfall diagram ({anim.gait}): duty factor {anim.duty_factor:.2f}; "
+            f"phase offsets {off} (stance dark)"
+        )
+    return ax
+
+
+def plot_speed(anim: Animation, ax: Axes | None = None) -> Axes:
+    """Speed along ``s``, coloured by the gait each stride's footfalls name, with the
+    speeds of ``auto``'s Froude thresholds (up solid, down dashed) for this dog."""
+    from quadwalk.gait.select import AUTO_GAITS, AUTO_THRESHOLDS
+    from quadwalk.strides import strides
+    from quadwalk.walkspec import HIP_HEIGHT
+
+    if ax is None:
+        _, ax = _new_figure((11.0, 4.2))
+    st = strides(anim.contact, anim.time, anim.speed)
+    ax.plot(anim.s, anim.speed, color="#222222", lw=1.2, label="body speed", zorder=3)
+    for name in dict.fromkeys(st.gait):
+        k = st.gait == name
+        for a, b in zip(st.start[k], st.end[k], strict=True):
+            ax.axvspan(anim.s[a], anim.s[b], color=GAIT_COLORS.get(str(name), "#888"),
+                       alpha=0.35, lw=0)  # fmt: skip
+        ax.plot([], [], lw=8, alpha=0.35, color=GAIT_COLORS.get(str(name), "#888"),
+                label=str(name))  # fmt: skip
+    h = HIP_HEIGHT * anim.skeleton.size
+    for k, (up, down) in enumerate(AUTO_THRESHOLDS):
+        for fr, ls in ((up, "-"), (down, "--")):
+            v = float(np.sqrt(fr * G * h))
+            ax.axhline(v, color="#777777", lw=0.7, ls=ls, zorder=1)
+        ax.text(anim.s[0], float(np.sqrt(up * G * h)), f" {AUTO_GAITS[k]}->{AUTO_GAITS[k + 1]}"
+                f" Fr {up:g}", fontsize=7, va="bottom", color="#555555")  # fmt: skip
+    ax.set_xlabel("s (m along the path)")
+    ax.set_ylabel("speed (m/s)")
+    ax.set_xlim(anim.s[0], anim.s[-1])
+    ax.set_ylim(0, max(1.0, float(anim.speed.max()) * 1.15))
+    ax.set_title(f"Speed and gait along the path ({anim.gait}): stride by stride, from the "
+                 "footfalls")  # fmt: skip
+    ax.legend(ncols=6, fontsize=8, loc="upper right")
+    ax.grid(True, color="#eeeeee", lw=0.6, zorder=0)
     return ax
 
 
@@ -419,6 +490,8 @@ def plot_animation(anim: Animation, kind: str, out: str | FilePath) -> None:
         ax = plot_footprints(anim)
     elif kind == "gait":
         ax = plot_gait(anim)
+    elif kind == "speed":
+        ax = plot_speed(anim)
     elif kind == "lean":
         ax = plot_lean(anim)[0]
     else:
