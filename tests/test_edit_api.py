@@ -228,8 +228,10 @@ def test_walk_returns_a_glb_of_one_lap_and_the_metrics(client: TestClient) -> No
     assert check["fps"] == 30 and check["gait"] == "walk"
     assert check["report"]["ok"] is True
     assert {m["name"] for m in check["report"]["metrics"]} >= {"foot slide", "foot-target error"}
-    c2 = client.post("/api/check", json={"graph": fig2()})
+    c2 = client.post("/api/check", json={"graph": fig2(), "gait": "walk"})
     assert c2.status_code == 200 and c2.json() == check
+    auto = client.post("/api/check", json={"graph": fig2()}).json()  # the default: auto
+    assert auto["gait"] == "auto" and auto["gaits"] == [[0.0, "walk"]]  # 1 m/s is a walk
 
 
 def test_walk_other_gaits_and_sizes(client: TestClient) -> None:
@@ -243,9 +245,13 @@ def test_walk_other_gaits_and_sizes(client: TestClient) -> None:
 @pytest.mark.parametrize(
     ("req", "message"),
     [
-        ({"graph": fig2(), "speed": 3.0}, "too fast for a walk"),
+        ({"graph": fig2(), "speed": 3.0, "gait": "walk"}, "too fast for a walk"),
         ({"graph": tight_fig2()}, "minimum turning radius"),
-        ({"graph": fig2(), "gait": "gallop"}, "'gait' must be one of walk, trot, pace"),
+        ({"graph": fig2(), "gait": "amble"}, "'gait' must be one of auto, walk, trot, pace"),
+        ({"graph": fig2(), "gait": "gallop"}, "too slow for a gallop"),
+        ({"graph": fig2(), "speed": [[0, 1], [5]]}, "speed[1] must be [s, V]"),
+        ({"graph": fig2(), "speed": [[0, 1], [0, 2]]}, "speed[1]: knot positions must increase"),
+        ({"graph": fig2(), "speed": [[0, 1]]}, "needs 2 to 50 knots"),
         ({"graph": fig2(), "speed": "fast"}, "'speed' must be a number"),
         ({"graph": fig2(), "speed": 0}, "'speed' must be between"),
         ({"graph": fig2(), "size": 50}, "'size' must be between"),

@@ -37,10 +37,14 @@ SHUTDOWN_GRACE_SECONDS = 1.0
 MAX_OBSTACLES = 200
 #: Most points of one route request.
 MAX_ROUTE_POINTS = 50
-GAITS = ("walk", "trot", "pace")
+GAITS = ("auto", "walk", "trot", "pace", "canter", "gallop", "transverse-gallop")
+#: Speeds a walk request may ask, m/s (the gaits' own limits refuse more within it).
+SPEED_RANGE = (0.05, 10.0)
+#: Most knots of a speed profile.
+MAX_SPEED_KNOTS = 50
 CAMERAS = ("follow", "chase", "top", "fixed")
 EXAMPLES = ("fig2", "figure8", "open")
-WALK_FIELDS = ("graph", "speed", "gait", "size", "laps")
+WALK_FIELDS = ("graph", "speed", "gait", "size", "laps")  # speed: m/s or [[s, V], ...]
 RENDER_FIELDS = (*WALK_FIELDS, "width", "height", "camera")
 ROUTE_FIELDS = (
     "points", "min_radius", "corners", "start_heading", "goal_heading", "obstacles", "margin",

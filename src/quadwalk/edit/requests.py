@@ -15,6 +15,7 @@ import threading
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from starlette.requests import Request
 
 from quadwalk.edit.errors import BodyTooLargeError
@@ -25,9 +26,11 @@ from quadwalk.edit.limits import (
     MAX_OBSTACLES,
     MAX_RENDER_SECONDS,
     MAX_ROUTE_POINTS,
+    MAX_SPEED_KNOTS,
     MAX_WALK_SECONDS,
     RENDER_FIELDS,
     ROUTE_FIELDS,
+    SPEED_RANGE,
     WALK_FIELDS,
     WALK_FPS,
 )
@@ -138,15 +141,50 @@ class WalkSpec:
 
     graph: Any  # PathGraph
     path: Any  # Path
-    speed: float
+    speed: float | tuple[tuple[float, float], ...]  # m/s, or (s, V) knots
     gait: str
     size: float
     laps: float
 
     @property
+    def distance(self) -> float:
+        return float(self.path.total_length * self.laps)
+
+    @property
     def duration(self) -> float:
         """Seconds of walking asked for (before any standing start and stop)."""
-        return self.path.total_length * self.laps / self.speed
+        if isinstance(self.speed, float):
+            return self.distance / self.speed
+        s, v = np.array(self.speed).T
+        grid = np.linspace(0.0, self.distance, 4097)
+        inv = 1.0 / np.interp(grid, s, v)
+        return float(np.sum(0.5 * (inv[1:] + inv[:-1]) * np.diff(grid)))
+
+    @property
+    def mean_speed(self) -> float:
+        return self.distance / self.duration
+
+
+def speed_field(value: Any) -> float | tuple[tuple[float, float], ...]:
+    """``speed``: m/s, or a profile ``[[s, V], ...]`` of 2 to MAX_SPEED_KNOTS knots
+    (arc length metres, increasing; m/s), linear between them."""
+    if not isinstance(value, list):
+        return number_field(value, "speed", *SPEED_RANGE)
+    if not 2 <= len(value) <= MAX_SPEED_KNOTS:
+        raise InputError(
+            f"'speed' as a profile needs 2 to {MAX_SPEED_KNOTS} knots [s, V], got {len(value)}"
+        )
+    knots = []
+    for i, k in enumerate(value):
+        if not isinstance(k, list) or len(k) != 2:
+            raise InputError(f"speed[{i}] must be [s, V] (metres, m/s), got {shown(k)}")
+        s = number_field(k[0], f"speed[{i}]", 0.0, 1e6)
+        v = number_field(k[1], f"speed[{i}]", *SPEED_RANGE)
+        if knots and s <= knots[-1][0]:
+            raise InputError(f"speed[{i}]: knot positions must increase, got {s:g} m after "
+                             f"{knots[-1][0]:g} m")  # fmt: skip
+        knots.append((s, v))
+    return tuple(knots)
 
 
 def walk_spec(req: Any, fields: tuple[str, ...] = WALK_FIELDS) -> WalkSpec:
@@ -159,17 +197,17 @@ def walk_spec(req: Any, fields: tuple[str, ...] = WALK_FIELDS) -> WalkSpec:
     if "graph" not in req:
         raise InputError("missing field 'graph' (the path graph document)")
     graph, path = _path(req["graph"])
-    speed = number_field(req.get("speed", 1.0), "speed", 0.05, 10.0)
+    speed = speed_field(req.get("speed", 1.0))
     size = number_field(req.get("size", 1.0), "size", 0.2, 5.0)
     laps = number_field(req.get("laps", 1.0), "laps", 0.05, 50.0)
     if not graph.closed:
         laps = 1.0  # an open path is walked once; the page may still send its laps control
-    gait = _choice(req, "gait", "walk", GAITS)
+    gait = _choice(req, "gait", "auto", GAITS)
     spec = WalkSpec(graph, path, speed, gait, size, laps)
     if spec.duration > MAX_WALK_SECONDS:
         raise InputError(
-            f"the walk is {path.total_length * laps:.0f} m long: at {speed:g} m/s it takes "
-            f"{spec.duration / 60:.0f} min; the editor walks at most "
+            f"the walk is {path.total_length * laps:.0f} m long: at {spec.mean_speed:.3g} m/s "
+            f"it takes {spec.duration / 60:.0f} min; the editor walks at most "
             f"{MAX_WALK_SECONDS / 60:.0f} min"
         )
     return spec
@@ -191,12 +229,21 @@ def summary(spec: WalkSpec, anim: Any) -> dict[str, Any]:
         "fps": float(anim.fps),
         "duration": float(anim.time[-1] - anim.time[0]),
         "length": float(spec.path.total_length),
-        "speed": spec.speed,
+        "speed": spec.mean_speed,
+        "speed_profile": None if isinstance(spec.speed, float) else [list(k) for k in spec.speed],
         "gait": spec.gait,
+        "gaits": gait_segments(anim),
         "size": spec.size,
         "laps": spec.laps,
         "report": check(anim).to_dict(),
     }
+
+
+def gait_segments(anim: Any) -> list[list[Any]]:
+    """The walk's gaits in time: ``[[t_start, name], ...]``, one entry per change."""
+    names = anim.frame_gait
+    starts = np.concatenate([[0], np.flatnonzero(names[1:] != names[:-1]) + 1])
+    return [[float(anim.time[i]), str(names[i])] for i in starts]
 
 
 def _api_words(message: str, n: int) -> str:
@@ -235,8 +282,10 @@ def route_doc(
         )
     points = []
     for i, p in enumerate(pts):
-        if not isinstance(p, list) or len(p) != 2:
-            raise InputError(f"points[{i}] must be [x, y] in metres, got {shown(p)}")
+        numbers = isinstance(p, list) and len(p) == 2
+        numbers = numbers and all(isinstance(v, int | float) and not isinstance(v, bool) for v in p)
+        if not numbers:
+            raise InputError(f"points[{i}] must be [x, y] in metres within 1e6, got {shown(p)}")
         x, y = (number_field(v, f"points[{i}]", -1e6, 1e6) for v in p)
         points.append((x, y))
     for i in range(1, len(points)):

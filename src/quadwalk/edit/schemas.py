@@ -45,8 +45,14 @@ class WalkRequest(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     graph: GraphDoc
-    speed: float = Field(1.0, ge=0.05, le=10.0, description="m/s")
-    gait: Literal["walk", "trot", "pace"] = "walk"
+    speed: float | list[tuple[float, float]] = Field(
+        1.0,
+        description="m/s (0.05..10), or a profile [[s, V], ...]: arc length metres "
+        "(increasing) and m/s, linear between 2 to 50 knots",
+    )
+    gait: Literal["auto", "walk", "trot", "pace", "canter", "gallop", "transverse-gallop"] = Field(
+        "auto", description="auto: chosen along the walk by speed (Froude number)"
+    )
     size: float = Field(1.0, ge=0.2, le=5.0, description="1 = Labrador, withers 0.57 m")
     laps: float = Field(1.0, ge=0.05, le=50.0, description="closed graphs only; else ignored")
 
@@ -124,8 +130,10 @@ class CheckSummary(BaseModel):
     fps: float
     duration: float = Field(description="seconds")
     length: float = Field(description="metres of path walked per lap")
-    speed: float
+    speed: float = Field(description="mean speed, m/s")
+    speed_profile: list[list[float]] | None = Field(None, description="the knots asked for")
     gait: str
+    gaits: list[list[Any]] = Field(description="[[t_start s, gait], ...]: the gait in time")
     size: float
     laps: float
     report: dict[str, Any] = Field(description="`quadwalk check --json`")
