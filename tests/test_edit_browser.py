@@ -851,6 +851,47 @@ def test_route_obstacles_drawn_dragged_and_deleted(page: Any, server: str) -> No
     assert not editor(page, "e.route.on")
 
 
+def test_auto_gait_and_a_speed_profile(page: Any, tmp_path: FilePath) -> None:
+    # A long straight (two circles 60 m apart): the dog speeds up into a gallop and back.
+    doc = {"circles": [{"center": [0, 0], "radius": 1.5}, {"center": [60, 0], "radius": 1.5}],
+           "tangents": ["external"], "first_sense": "ccw"}  # fmt: skip
+    before = editor(page, "e.state.doc")
+    editor(page, f"e.setDoc({json.dumps(doc)})")
+    settle(page)
+    assert page.locator("#gait").input_value() == "auto"
+    page.locator("#profile").fill("0:0.8, 15:3.8, 40:3.8, 60:0.8")
+    settle(page)
+    assert editor(page, "e.walkError") is None, editor(page, "e.walkError")
+    assert editor(page, "e.check.speed_profile") == [[0, 0.8], [15, 3.8], [40, 3.8], [60, 0.8]]
+    gaits = [g for _, g in editor(page, "e.check.gaits")]
+    assert gaits == ["walk", "trot", "canter", "gallop", "canter", "trot", "walk"], gaits
+    assert editor(page, "e.check.report.ok")
+    # The HUD names the gait of the moment.
+    t_gallop = editor(page, "e.check.gaits")[3][0] + 0.5
+    editor(page, f"e.seek({t_gallop})")
+    page.wait_for_timeout(300)
+    assert page.locator("#hud").text_content().startswith("gallop"), page.locator(
+        "#hud"
+    ).text_content()
+    page.screenshot(path=str(tmp_path / "gallop.png"))
+    shutil.copy(tmp_path / "gallop.png", SHOT.with_name(SHOT.stem + "-gallop.png"))
+    # A malformed profile is marked at once; the server's refusal names the knot.
+    page.locator("#profile").fill("0:0.8, 15")
+    assert "bad" in page.locator("#profile").get_attribute("class")
+    page.locator("#profile").fill("0:0.8, 0:2")
+    settle(page)
+    assert "speed[1]" in (editor(page, "e.walkProblem && e.walkProblem.field") or "")
+    assert "bad" in page.locator("#profile").get_attribute("class")
+    page.locator("#profile").fill("")
+    page.locator("#gait").select_option("gallop")  # at 1 m/s: too slow, named
+    settle(page)
+    assert "too slow for a gallop" in editor(page, "e.walkError")
+    page.locator("#gait").select_option("auto")
+    editor(page, f"e.setDoc({json.dumps(before)})")
+    settle(page)
+    assert editor(page, "e.walkError") is None
+
+
 def test_screenshot(page: Any, tmp_path: FilePath) -> None:
     # the picture of the README: Fig. 2 from the examples menu, C4 selected, the dog paused
     page.locator("#example").select_option("fig2")

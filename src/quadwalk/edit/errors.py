@@ -33,7 +33,7 @@ class GoneError(LookupError):
 
 
 _CIRCLE_FIELD = re.compile(r"^C(\d+): (center|radius|sense)\b")
-_LIST_FIELD = re.compile(r"^(tangents|points)\[(\d+)\]")
+_LIST_FIELD = re.compile(r"^'?(tangents|points|speed)\[(\d+)\]")
 _TOP_FIELD = re.compile(
     r"^'?(circles|tangents|closed|first_sense|start_angle|end_angle|name|speed|gait|size|laps"
     r"|graph|width|height|camera|points|min_radius|corners|start_heading|goal_heading|obstacles"

@@ -27,7 +27,8 @@ const state = {
   doc: null, // the path graph document being edited (tangents + first_sense, no per-circle senses)
   selected: null, // index of the selected circle
   speed: 1.0,
-  gait: "walk",
+  profile: null, // [[s, V], ...] knots, or null for the constant speed
+  gait: "auto",
   size: 1.0,
   laps: 1.0,
 };
@@ -328,7 +329,7 @@ async function requestPath() {
 
 function walkRequest() {
   // the body of /api/walk, /api/bvh and /api/render
-  return { graph: state.doc, speed: state.speed, gait: state.gait, size: state.size, laps: state.laps };
+  return { graph: state.doc, speed: state.profile || state.speed, gait: state.gait, size: state.size, laps: state.laps };
 }
 
 function requestWalk() {
@@ -827,10 +828,11 @@ function renderPanel() {
   $("move-earlier").disabled = sel === null || (!d.closed && sel === 0);
   $("move-later").disabled = sel === null || (!d.closed && sel === n - 1);
   // the input the error's field names, if it is on screen
-  const fieldInput = { speed: "speed", gait: "gait", size: "size", laps: "laps" };
+  const fieldInput = { speed: state.profile ? "profile" : "speed", gait: "gait", size: "size", laps: "laps" };
+  if (prob && prob.field && /^speed\[\d+\]$/.test(prob.field)) fieldInput[prob.field] = "profile";
   const m = prob && prob.field && /^circles\[(\d+)\]\.(center|radius)/.exec(prob.field);
   if (m && +m[1] === sel) fieldInput[prob.field] = m[2] === "radius" ? "sel-r" : "sel-x";
-  for (const id of ["speed", "gait", "size", "laps", "sel-x", "sel-y", "sel-r"]) {
+  for (const id of ["speed", "profile", "gait", "size", "laps", "sel-x", "sel-y", "sel-r"]) {
     const bad = !!prob && !!prob.field && fieldInput[prob.field] === id;
     $(id).classList.toggle("bad", bad);
     $(id).title = bad ? prob.msg : "";
@@ -898,6 +900,23 @@ function scheduleWalkOnly() {
 slider("speed", "speed", (v) => `${v.toFixed(2)} m/s`);
 slider("size", "size", (v) => v.toFixed(2));
 $("gait").addEventListener("change", (e) => { state.gait = e.target.value; scheduleWalkOnly(); });
+
+function parseProfile(text) {
+  // "0:0.8, 15:3.5" -> [[0, 0.8], [15, 3.5]]; null when empty; undefined when malformed
+  const parts = text.split(",").map((p) => p.trim()).filter((p) => p);
+  if (!parts.length) return null;
+  const knots = parts.map((p) => p.split(":").map((x) => Number(x.trim())));
+  return knots.every((k) => k.length === 2 && k.every(Number.isFinite)) ? knots : undefined;
+}
+$("profile").addEventListener("input", (e) => {
+  const knots = parseProfile(e.target.value);
+  e.target.classList.toggle("bad", knots === undefined);
+  e.target.title = knots === undefined ? "knots are s:V pairs, e.g. 0:0.8, 15:3.5" : "";
+  if (knots === undefined) return;
+  state.profile = knots;
+  $("speed").disabled = !!knots; // the profile sets the speed
+  scheduleWalkOnly();
+});
 $("laps").addEventListener("input", (e) => {
   // walk only a number in range; the field keeps what is typed until it loses focus
   const v = parseFloat(e.target.value);
@@ -1543,6 +1562,13 @@ function renderMetrics(check) {
   }
 }
 
+function gaitAt(c, t) {
+  // the gait the walk has at time t: the last change at or before it
+  let name = c.gait;
+  for (const [t0, g] of c.gaits || []) if (t0 <= t + 1e-9) name = g;
+  return name;
+}
+
 let hudText = "";
 function renderHud() {
   const c = editor.check;
@@ -1550,7 +1576,8 @@ function renderHud() {
   // the time is on the scrubber; here the distance walked of the whole walk
   const laps = c.laps ?? 1, total = c.length * laps, s = (action.time / Math.max(c.duration, 1e-9)) * total;
   const ok = c.report.ok;
-  const html = `<span class="big">${c.gait} · ${c.speed.toFixed(2)} m/s</span><br>` +
+  const html = `<span class="big">${gaitAt(c, action.time)} · ${c.speed.toFixed(2)} m/s${c.speed_profile ? " mean" : ""}</span><br>` +
+    (c.gait === "auto" ? `gait chosen by speed (${[...new Set((c.gaits || []).map((g) => g[1]))].join(", ")})<br>` : "") +
     `s ≈ ${s.toFixed(1)} of ${total.toFixed(1)} m<br>` +
     `metrics: <span class="${ok ? "ok" : "bad"}">${ok ? "all hard limits met" : "hard limit broken"}</span>`;
   if (html !== hudText) { $("hud").innerHTML = html; hudText = html; }
