@@ -83,6 +83,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import distance_transform_cdt
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
@@ -99,14 +100,23 @@ CONTACT_RTOL = 1e-9
 MAX_COORD = 1e6
 #: Obstacle radii must lie in (0, MAX_RADIUS] metres.
 MAX_RADIUS = 1e4
+# The work budget. Measured on two shared cores, each stage at its limit takes
+# about: pair test 0.4 s (MAX_ROUTE_CIRCLES), tangents and their graph 1 s
+# (MAX_TANGENTS), collision tests 1.5 s (MAX_COLLISION_TESTS at ~4e6 a second),
+# search 1 s (MAX_SEARCH_NODES); real scenes come near one limit, not all.
 #: Polygon vertices of all obstacles together, at most.
 MAX_POLYGON_VERTICES = 20_000
-#: Route circles (inflated obstacle circles plus convex polygon vertices), at most.
-MAX_ROUTE_CIRCLES = 5_000
-#: Candidate tangents (route circle pairs that pass the cone test, four each), at most.
-MAX_TANGENTS = 600_000
-#: Exact segment/arc-against-shape tests of one route, at most (crowded grid cells).
-MAX_SHAPE_TESTS = 40_000_000
+#: Route circles (inflated obstacle circles plus convex polygon vertices), at
+#: most: the pair test looks at every pair.
+MAX_ROUTE_CIRCLES = 4_000
+#: Candidate tangents (between route circles, passing the cone test), at most:
+#: 400 circles alone make 319,200.
+MAX_TANGENTS = 400_000
+#: Collision tests (segment samples, and exact segment- or arc-against-shape
+#: tests) of one planning, at most.
+MAX_COLLISION_TESTS = 6_000_000
+#: Graph nodes searched, summed over the legs between waypoints, at most.
+MAX_SEARCH_NODES = 2_500_000
 #: Tangent points this far (as a sine) outside a vertex circle's cone still count:
 #: a point so far out lies inside the neighbouring capsule by less than the
 #: contact tolerance, so the collision test, not the cone, decides.
@@ -296,9 +306,9 @@ class _Guard:
         if self.deadline is not None and time.monotonic() > self.deadline:
             raise WorkLimitError(f"route planning took longer than {max(self.allowed, 0):.3g} s")
         self.tests += tests
-        if self.tests > MAX_SHAPE_TESTS:
+        if self.tests > MAX_COLLISION_TESTS:
             raise WorkLimitError(
-                f"the route needs more than {MAX_SHAPE_TESTS} collision tests "
+                f"the route needs more than {MAX_COLLISION_TESTS} collision tests "
                 "(fewer or simpler obstacles)"
             )
 
@@ -490,7 +500,7 @@ class _Grid:
 
     #: Cells of the grid, and shape-cell entries, at most.
     MAX_CELLS = 1 << 22
-    MAX_ENTRIES = 1 << 22
+    MAX_ENTRIES = 1 << 20
 
     def __init__(self, a: NDArray, b: NDArray, r: NDArray, n_disk: int) -> None:
         self.a, self.b, self.r, self.n_disk = a, b, r, n_disk
@@ -544,13 +554,23 @@ class _Grid:
         order = np.argsort(cell, kind="stable")
         self.objects = (key // (self.nx * self.ny))[order]
         self.start = np.searchsorted(cell[order], np.arange(self.nx * self.ny + 1))
+        # Chessboard distance from each cell to the nearest listing a shape:
+        # a segment skips empty space that fast.
+        listed = np.diff(self.start).reshape(self.ny, self.nx) > 0
+        self.empty = distance_transform_cdt(~listed, metric="chessboard").ravel().astype(np.intp)
 
-    def cells(self, pts: NDArray) -> NDArray[np.intp]:
-        """Cell index of each point, -1 outside the grid."""
+    def lookup(self, pts: NDArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """Cell index of each point (-1 outside the grid), and how many cells
+        away (chessboard) the nearest listing any shape is (0: its own)."""
         ij = np.floor((pts - self.origin) / self.h)
-        inside = (ij[:, 0] >= 0) & (ij[:, 0] < self.nx) & (ij[:, 1] >= 0) & (ij[:, 1] < self.ny)
+        top = np.array([self.nx - 1, self.ny - 1])
+        # Outside, every cell up to the grid is empty.
+        out = np.maximum(np.maximum(-ij, ij - top).max(axis=1), 0)
+        inside = out == 0
         ij = np.where(inside[:, None], ij, 0).astype(np.intp)
-        return np.where(inside, ij[:, 1] * self.nx + ij[:, 0], -1)
+        cell = ij[:, 1] * self.nx + ij[:, 0]
+        empty = np.where(inside, self.empty[cell], np.minimum(out, 1 << 30).astype(np.intp))
+        return np.where(inside, cell, -1), empty
 
     def candidates(self, owner: NDArray, cells: NDArray) -> tuple[NDArray, NDArray]:
         """(owner, shape) for every shape listed in each owner's cell (-1: none)."""
@@ -640,8 +660,11 @@ def _segments_clear(p: NDArray, q: NDArray, grid: _Grid, guard: _Guard) -> NDArr
     -------
     clear : array of bool, shape (M,)
 
-    Each segment is sampled from both ends, one cell further per round, and
-    dropped at its first hit: blocked segments cost only their first metres.
+    Each segment is walked from both ends at once, one sample per end and
+    round, and dropped at its first hit, so a blocked segment costs only its
+    first metres. A sample certifies the segment within half a cell of it (a
+    shape that close is listed in its cell and tested), or, in empty space, as
+    far as the grid is empty around it: the next sample is that much further.
     """
     M = len(p)
     clear = np.ones(M, bool)
@@ -652,15 +675,16 @@ def _segments_clear(p: NDArray, q: NDArray, grid: _Grid, guard: _Guard) -> NDArr
     with np.errstate(invalid="ignore", divide="ignore"):
         u = np.where(L[:, None] > 0, d / L[:, None], 0.0)
     h = grid.h
-    last = np.ceil(L / (2 * h)).astype(np.intp)  # the two ends' samples meet in the middle
+    s_p = np.zeros(M)  # next sample of each end, metres from that end
+    s_q = np.zeros(M)
     act = np.arange(M)
-    k = 0
     while len(act):
-        s = np.minimum(k * h, L[act])
+        pa, ua, La = p[act], u[act], L[act]
         pts = np.concatenate(
-            [p[act] + s[:, None] * u[act], p[act] + (L[act] - s)[:, None] * u[act]]
-        )
-        cells = grid.cells(pts)
+            [pa + np.minimum(s_p[act], La)[:, None] * ua,
+             pa + np.maximum(La - s_q[act], 0.0)[:, None] * ua]
+        )  # fmt: skip
+        cells, empty = grid.lookup(pts)
         owner = np.concatenate([act, act])
         safe = np.maximum(cells, 0)
         cnt = np.where(cells >= 0, grid.start[safe + 1] - grid.start[safe], 0)
@@ -672,11 +696,18 @@ def _segments_clear(p: NDArray, q: NDArray, grid: _Grid, guard: _Guard) -> NDArr
             bounds = np.unique(np.r_[0, at, len(cells)])
         for lo, hi in itertools.pairwise(bounds):
             seg, obj = grid.candidates(owner[lo:hi], cells[lo:hi])
-            guard(len(seg))
+            guard(len(seg) + hi - lo)
             if len(seg):
                 clear[seg[_hits(grid, p, u, L, seg, obj)]] = False
-        act = act[clear[act] & (last[act] > k)]
-        k += 1
+        # Certified from each sample on: half a cell, or the empty cells around it.
+        reach = np.maximum(0.5 * h, (empty - 1) * h)
+        n = len(act)
+        s_p[act] += reach[:n]
+        s_q[act] += reach[n:]
+        done = s_p[act] + s_q[act] >= La
+        s_p[act] += 0.5 * h
+        s_q[act] += 0.5 * h
+        act = act[clear[act] & ~done]
     return clear
 
 
@@ -930,6 +961,7 @@ def _obstacle_graph(scene: _Scene, guard: _Guard) -> _ObstacleGraph:
     ok[ok] = _segments_clear(p_a[ok], p_b[ok], grid, guard)
     # Where disks cut route circles, and which capsules come near them.
     circ, shape = grid.near_circles(scene.node_c, scene.node_r)
+    guard(len(circ))
     disk = shape < scene.n_disk
     ci, k = circ[disk], shape[disk]
     D = np.linalg.norm(scene.node_c[ci] - grid.a[k], axis=1)
@@ -1069,6 +1101,16 @@ def routes_between(
     for name, pose in zip(names, P, strict=True):
         _check_outside(scene, obstacles, name, pose, margin, radius)
     og = _obstacle_graph(scene, guard)
+    # Each leg searches the obstacle tangents both ways, two nodes each, and its
+    # own tangents from and to its poses.
+    per_leg = 4 * int(og.ok.sum()) + 8 * scene.n_node + 16
+    legs = len(P) - 1
+    if legs * per_leg > MAX_SEARCH_NODES:
+        what = f"{legs} legs of" if legs > 1 else "a"
+        raise WorkLimitError(
+            f"the route searches {what} {per_leg} graph nodes: at most "
+            f"{MAX_SEARCH_NODES} in all (fewer or simpler obstacles, or fewer waypoints)"
+        )
     routes = []
     for k in range(len(P) - 1):
         leg = (names[k], names[k + 1])
@@ -1268,7 +1310,7 @@ def _search(
                     C[cc], R[cc], S[cc], key[it], sweep[it], grid.a[cp], grid.b[cp], grid.r[cp]
                 )
                 blocked[it[hit]] = True
-                guard(len(it))
+                guard(2 * len(it))  # an arc test costs about two segment tests
         keep = ~blocked
         src.append(on_obst[keep])
         dst.append(on_obst[nxt][keep])

@@ -4,18 +4,36 @@
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from quadwalk.errors import InputError
+from quadwalk.errors import CancelledError, InputError
 from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.route.chain import Turn, chain_to_graph, turns_of_graph
 from quadwalk.route.dubins import WORDS, dubins_path_graph, shortest_dubins
-from quadwalk.route.obstacles import Obstacles, route_around_obstacles
+from quadwalk.route.obstacles import (
+    MAX_COORD,
+    MAX_RADIUS,
+    Obstacles,
+    Route,
+    routes_between,
+    show_number,
+)
 from quadwalk.route.waypoints import check_points, corner_route, waypoint_route
+
+#: Headings must lie within this many degrees of zero.
+MAX_HEADING_DEG = 1e6
+
+
+def _quote(text: str, limit: int = 60) -> str:
+    """``text`` quoted for a message, its middle cut out when long."""
+    if len(text) > limit:
+        text = f"{text[: limit // 2]}...{text[-limit // 4 :]} ({len(text)} characters)"
+    return repr(text)
 
 
 def parse_point(text: str, name: str, *, heading: bool | None) -> tuple[float, ...]:
@@ -32,22 +50,49 @@ def parse_point(text: str, name: str, *, heading: bool | None) -> tuple[float, .
     Returns
     -------
     values : tuple of float
-        ``(x, y)`` metres, or ``(x, y, heading)`` with heading in radians.
+        ``(x, y)`` metres within :data:`~quadwalk.route.obstacles.MAX_COORD`,
+        or ``(x, y, heading)`` with the heading (given within
+        :data:`MAX_HEADING_DEG` degrees) in radians.
     """
     want = {True: "x,y,heading_deg", False: "x,y", None: "x,y or x,y,heading_deg"}[heading]
     parts = [p.strip() for p in text.split(",")]
     allowed = {True: (3,), False: (2,), None: (2, 3)}[heading]
     if len(parts) not in allowed:
-        raise InputError(f"{name}: expected {want}, got {text!r}")
+        raise InputError(f"{name}: expected {want}, got {_quote(text)}")
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise InputError(f"{name}: expected numbers {want}, got {text!r}") from None
-    if not all(math.isfinite(v) for v in values):
-        raise InputError(f"{name}: numbers must be finite, got {text!r}")
+        raise InputError(f"{name}: expected numbers {want}, got {_quote(text)}") from None
+    if any(math.isnan(v) for v in values):
+        raise InputError(f"{name}: numbers must be finite, got {_quote(text)}")
+    # Out of range includes infinite: "1e400" and 400 digits both parse as inf.
+    if not all(abs(v) <= MAX_COORD for v in values[:2]):
+        raise InputError(f"{name}: x and y must be within {MAX_COORD:g} m, got {_quote(text)}")
     if len(values) == 3:
+        if abs(values[2]) > MAX_HEADING_DEG:
+            raise InputError(
+                f"{name}: the heading must be within {MAX_HEADING_DEG:g} degrees, "
+                f"got {_quote(text)}"
+            )
         values[2] = math.radians(values[2])
     return tuple(values)
+
+
+def _check_pose(pose: Sequence[float], name: str) -> None:
+    """InputError unless ``pose`` is 2 or 3 finite numbers, x and y within MAX_COORD."""
+    ok = all(
+        not isinstance(v, bool) and isinstance(v, int | float | np.floating | np.integer)
+        for v in pose
+    )
+    # Compare before converting: float() of a 400-digit integer overflows.
+    ok = ok and all(-MAX_COORD <= v <= MAX_COORD for v in pose[:2])
+    ok = ok and all(-1e300 < v < 1e300 for v in pose[2:])  # False for NaN and inf
+    if not ok:
+        shown = ", ".join(show_number(v) for v in pose)
+        raise InputError(
+            f"{name}: x and y must be numbers within {MAX_COORD:g} m and the heading "
+            f"a finite number, got ({shown})"
+        )
 
 
 @dataclass(frozen=True)
@@ -65,7 +110,13 @@ class RoutePlan:
         One line for people (Dubins word, headings chosen, ...).
     via : array, shape (m, 2)
     inflated : tuple of arrays
-        Inflated obstacle centres (n, 2) and radii (n,), empty without obstacles.
+        The route circles among obstacles (inflated obstacle circles and
+        polygon vertex circles): centres (n, 2) and radii (n,), metres; empty
+        without obstacles.
+    polygons : tuple of array, shape (k_i, 2)
+        The polygons avoided, metres ...
+    polygon_margin : float
+        ... by at least this, metres.
     """
 
     graph: PathGraph
@@ -76,6 +127,8 @@ class RoutePlan:
     inflated: tuple[NDArray[np.float64], NDArray[np.float64]] = field(
         default_factory=lambda: (np.zeros((0, 2)), np.zeros(0))
     )
+    polygons: tuple[NDArray[np.float64], ...] = ()
+    polygon_margin: float = 0.0
 
 
 def plan_route(
@@ -88,6 +141,8 @@ def plan_route(
     obstacles: Obstacles | None = None,
     margin: float = 0.0,
     n_headings: int = 72,
+    cancel: threading.Event | None = None,
+    deadline: float | None = None,
 ) -> RoutePlan:
     """Generate a route: pose to pose, through waypoints, or around obstacles.
 
@@ -106,9 +161,39 @@ def plan_route(
         Dog half-width plus clearance, metres (obstacles only).
     n_headings : int
         Heading grid of the waypoint dynamic programme.
+    cancel : threading.Event or None
+        Looked at between chunks of work: once set, planning stops within
+        about 0.1 s with :class:`~quadwalk.errors.CancelledError`.
+    deadline : float or None
+        A :func:`time.monotonic` time: planning still running then stops with
+        :class:`~quadwalk.errors.WorkLimitError` ("route planning took longer
+        than N s").
+
+    Raises
+    ------
+    InputError
+        Bad input, or no route.
+    WorkLimitError
+        The obstacles need more work than the budget of
+        :mod:`quadwalk.route.obstacles` allows (checked before the work where
+        it can be), or the deadline passed.
+    CancelledError
+        ``cancel`` was set.
     """
-    if not (math.isfinite(radius) and radius > 0):
-        raise InputError(f"--min-radius must be a finite number > 0, got {radius:g}")
+    if cancel is not None and cancel.is_set():
+        raise CancelledError("route planning cancelled")
+    if isinstance(radius, bool) or not isinstance(radius, int | float | np.floating | np.integer):
+        raise InputError(f"--min-radius must be a number, got {radius!r}")
+    if not 0 < radius <= MAX_RADIUS:  # False for NaN; no float() of a huge integer
+        raise InputError(
+            f"--min-radius must be a finite number > 0 and at most {MAX_RADIUS:g} m, "
+            f"got {show_number(radius)}"
+        )
+    radius = float(radius)
+    _check_pose(start, "--start")
+    _check_pose(goal, "--goal")
+    for i, v in enumerate(via, 1):
+        _check_pose(v, f"--via #{i}")
     V = np.asarray(via, float).reshape(-1, 2)
     if n_headings < 4:
         raise InputError(f"--headings must be at least 4, got {n_headings}")
@@ -126,17 +211,22 @@ def plan_route(
         if len(pose) != 3:
             raise InputError(f"{name}: a heading is needed (x,y,heading_deg) unless --corners")
     if obstacles is not None and len(V):
-        return _via_around_obstacles(start, goal, radius, V, obstacles, margin)
+        return _via_around_obstacles(start, goal, radius, V, obstacles, margin, cancel, deadline)
     if obstacles is not None:
-        r = route_around_obstacles(start, goal, radius, obstacles, margin=margin)
+        (r,) = routes_between(
+            [start, goal], radius, obstacles, margin=margin, names=["start", "goal"],
+            cancel=cancel, deadline=deadline,
+        )  # fmt: skip
         n = len(r.graph.circles) - 2
         return RoutePlan(
             r.graph,
             r.length,
             "obstacles",
-            f"around {len(r.radii)} inflated circles, along {n} of them",
+            f"around {_around(obstacles, r)}, along {n} of them",
             V,
             (r.centers, r.radii),
+            r.polygons,
+            r.polygon_margin,
         )
     if len(V):
         graph, length, headings = waypoint_route(start, goal, V, radius, n_headings=n_headings)
@@ -172,6 +262,15 @@ def via_headings(points: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.arctan2(b[:, 1], b[:, 0])
 
 
+def _around(obstacles: Obstacles, route: Route) -> str:
+    """What a route went around, for the plan's detail line."""
+    if not obstacles.polygons:
+        return f"{len(route.radii)} inflated circles"
+    n, k = len(obstacles.radii), len(obstacles.polygons)
+    circles = f"{n} circle{'' if n == 1 else 's'} and " if n else ""
+    return f"{circles}{k} polygon{'' if k == 1 else 's'} ({len(route.radii)} route circles)"
+
+
 def _via_around_obstacles(
     start: Sequence[float],
     goal: Sequence[float],
@@ -179,34 +278,39 @@ def _via_around_obstacles(
     V: NDArray[np.float64],
     obstacles: Obstacles,
     margin: float,
+    cancel: threading.Event | None,
+    deadline: float | None,
 ) -> RoutePlan:
     """Legs around the obstacles from pose to pose, through each waypoint in turn.
 
     The heading at a waypoint is fixed along the bisector of the polyline
     (not optimised as without obstacles): each leg is then the shortest route
     among the obstacles between two poses, and the legs join on one circle or
-    on two circles touching at the waypoint.
+    on two circles touching at the waypoint. The obstacles' tangent graph is
+    built once for all legs.
     """
     names = ["--start", *[f"--via #{i}" for i in range(1, len(V) + 1)], "--goal"]
     pts = check_points(np.vstack([start[:2], V, goal[:2]]), names)
     h = via_headings(pts)
     poses = [tuple(start), *[(x, y, a) for (x, y), a in zip(V, h, strict=True)], tuple(goal)]
+    legs = routes_between(
+        poses, radius, obstacles, margin=margin, names=names, cancel=cancel, deadline=deadline
+    )
     turns: list[Turn] = []
     length = 0.0
     a_start = a_end = 0.0
-    centers = radii = None
-    for k in range(len(poses) - 1):
-        leg = route_around_obstacles(
-            poses[k], poses[k + 1], radius, obstacles, margin=margin, names=(names[k], names[k + 1])
-        )
+    for k, leg in enumerate(legs):
         t, a0, a_end = turns_of_graph(leg.graph)
         if k == 0:
             a_start = a0
         turns.extend(t)
         length += leg.length
-        centers, radii = leg.centers, leg.radii
     graph = chain_to_graph(turns, a_start, a_end)
     hd = ", ".join(f"{math.degrees(a) % 360:.2f}" for a in h)
     through = f"{len(V)} waypoint{'' if len(V) == 1 else 's'}"
-    detail = f"around {len(radii)} inflated circles, through {through} (headings {hd} deg)"
-    return RoutePlan(graph, length, "obstacles", detail, V, (centers, radii))
+    last = legs[-1]
+    detail = f"around {_around(obstacles, last)}, through {through} (headings {hd} deg)"
+    return RoutePlan(
+        graph, length, "obstacles", detail, V, (last.centers, last.radii), last.polygons,
+        last.polygon_margin,
+    )  # fmt: skip

@@ -36,7 +36,13 @@ def plot_route(plan: RoutePlan, obstacles: Obstacles | None = None, ax: Axes | N
         for P in obstacles.polygons:
             ax.fill(P[:, 0], P[:, 1], color=OBSTACLE_COLOR, alpha=0.55, lw=0, zorder=0.5)
     centers, radii = plan.inflated
-    for c, r in zip(centers, radii, strict=True):
+    on_polygon = np.zeros(len(radii), bool)
+    for P in plan.polygons:
+        outline = inflated_outline(P, plan.polygon_margin)
+        ax.plot(outline[:, 0], outline[:, 1], color=INFLATED_COLOR, lw=0.6, ls=":", zorder=0.6)
+        # Vertex circles are drawn by the outline.
+        on_polygon |= (np.abs(centers[:, None] - P[None]).max(axis=-1) == 0).any(axis=1)
+    for c, r in zip(centers[~on_polygon], radii[~on_polygon], strict=True):
         xy = c + r * ring
         ax.plot(xy[:, 0], xy[:, 1], color=INFLATED_COLOR, lw=0.6, ls=":", zorder=0.6)
     plot_path_graph(plan.graph, path, ax)
@@ -59,6 +65,44 @@ def plot_route(plan: RoutePlan, obstacles: Obstacles | None = None, ax: Axes | N
     ax.relim()
     ax.autoscale_view()
     return ax
+
+
+def inflated_outline(P: np.ndarray, margin: float, step: float = 0.1) -> np.ndarray:
+    """The outer side of a polygon inflated by ``margin``: each edge moved out
+    by ``margin`` and each convex corner rounded (reflex corners and pockets
+    narrower than the margin are drawn as they come, overlapping).
+
+    Parameters
+    ----------
+    P : array, shape (k, 2)
+        Vertices, metres.
+    margin : float
+        Metres.
+    step : float
+        Radians between points on the corner arcs.
+
+    Returns
+    -------
+    outline : array, shape (n, 2)
+        A closed polyline, metres.
+    """
+    P = np.asarray(P, float)
+    P = P[np.any(P != np.roll(P, -1, axis=0), axis=1)]
+    area = 0.5 * float(
+        np.dot(P[:, 0], np.roll(P[:, 1], -1)) - np.dot(P[:, 1], np.roll(P[:, 0], -1))
+    )
+    e = np.roll(P, -1, axis=0) - P
+    u = e / np.linalg.norm(e, axis=1, keepdims=True)
+    out = np.sign(area) * np.c_[u[:, 1], -u[:, 0]]  # outward normals
+    pts = []
+    for i in range(len(P)):
+        a0 = np.arctan2(*out[i - 1][::-1])
+        sweep = np.arctan2(np.cross(out[i - 1], out[i]), np.dot(out[i - 1], out[i]))
+        n = max(2, int(abs(sweep) / step) + 2) if sweep * np.sign(area) > 0 else 2
+        t = a0 + np.linspace(0.0, sweep, n)
+        pts.append(P[i] + margin * np.c_[np.cos(t), np.sin(t)])
+    xy = np.concatenate(pts)
+    return np.vstack([xy, xy[:1]])
 
 
 def save_route_plot(plan: RoutePlan, out: str | FilePath, obstacles: Obstacles | None) -> None:
