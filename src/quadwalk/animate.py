@@ -207,6 +207,8 @@ def _flight_height(tl: Timeline, feet: FootSchedule) -> NDArray[np.float64]:
     not from the frames, so the trunk's arc is the same whatever the frame
     rate and a flight shorter than a frame is not lost.
     """
+    if not (tl.track.flight >= 0.5).any():  # no gait of this walk flies
+        return np.zeros(len(tl.time))
     rate = np.diff(tl.phase_grid) / np.maximum(np.diff(tl.t_grid), 1e-12)  # strides/s
     period = 1.0 / max(float(np.max(rate)), 1e-3)
     # The frames are samples of the fine grid (m per frame), so the height at a frame
@@ -329,10 +331,12 @@ def _pose_arrays(
     # The spine flexes (+: back rounded, both ends down) and extends with a bounding
     # stride, the girdles following; the legs below reach from where they are.
     flex = x["flex"]
-    Q[:, idx("spine_front")] = qmul(qaxis(2, spine[:, 0] - heading), qaxis(1, 0.6 * flex))
-    Q[:, idx("chest")] = qmul(qaxis(2, spine[:, 1] - spine[:, 0]), qaxis(1, 0.4 * flex))
-    Q[:, idx("spine_rear")] = qmul(qaxis(2, spine[:, 2] - heading), qaxis(1, -0.6 * flex))
-    Q[:, idx("pelvis")] = qmul(qaxis(2, spine[:, 3] - spine[:, 2]), qaxis(1, -0.4 * flex))
+    yaw = (spine[:, 0] - heading, spine[:, 1] - spine[:, 0], spine[:, 2] - heading,
+           spine[:, 3] - spine[:, 2])  # fmt: skip
+    for name, z, share in zip(("spine_front", "chest", "spine_rear", "pelvis"), yaw,
+                              (0.6, 0.4, -0.6, -0.4), strict=True):  # fmt: skip
+        # Walks and trots do not flex: skip the product (a quarter of the torso's cost).
+        Q[:, idx(name)] = qmul(qaxis(2, z), qaxis(1, share * flex)) if flex.any() else qaxis(2, z)
     nod = 0.03 * np.sin(4 * np.pi * phase) * x["level"]
     Q[:, idx("neck1")] = qmul(qaxis(2, NECK_SHARE[0] * head), qaxis(1, nod))
     Q[:, idx("neck2")] = qaxis(2, NECK_SHARE[1] * head)
