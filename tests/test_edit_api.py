@@ -735,7 +735,9 @@ def test_route_errors_name_the_field(client: TestClient, body, message: str, fie
 )  # fmt: skip
 def test_no_500_from_any_route_body(client: TestClient, body) -> None:
     r = client.post("/api/route", json=body)
-    assert r.status_code in (200, 400), (body, r.content[:300])
+    # json=None sends no body and no content type: 415, as any non-JSON body
+    ok = (200, 400, 422) if body is not None else (415,)
+    assert r.status_code in ok, (body, r.content[:300])
     if r.status_code == 200:  # whatever comes back is a valid graph
         path_graph_from_dict(r.json()["graph"])
     else:
