@@ -741,7 +741,7 @@ def test_no_500_from_any_route_body(client: TestClient, body) -> None:
     if r.status_code == 200:  # whatever comes back is a valid graph
         path_graph_from_dict(r.json()["graph"])
     else:
-        error_of(r)
+        error_of(r, r.status_code)
 
 
 def test_route_corner_errors_name_the_point_in_the_apis_words(client: TestClient) -> None:
