@@ -196,7 +196,7 @@ def test_the_library_refuses_the_same(monkeypatch) -> None:
     for kwargs, word in [
         ({"laps": 1e9}, "laps 1e+09: the walk would be"),
         ({"speed": 1e-9}, "speed 1e-09: the walk would be"),
-        ({"speed": 1e9}, "speed 1e+09 m/s on L2 is too fast for a walk"),
+        ({"speed": 1e9}, "speed 1e+09 m/s on L2 is too fast for a gallop"),
         ({"fps": 1e9}, "fps must be 1..1000"),
         ({"size": 1e6}, "size must be 0.05..20"),
         ({"laps": 1e308 * 10}, "laps must be a positive number"),

@@ -6,14 +6,17 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import threading
+import time
 
 import numpy as np
 import pytest
 
-from quadwalk.errors import InputError
+import quadwalk.route.obstacles as obstacles_module
+from quadwalk.errors import CancelledError, InputError, WorkLimitError
 from quadwalk.path import Circle, PathGraph, build_path
 from quadwalk.route import Obstacles, obstacles_from_json, route_around_obstacles
-from quadwalk.route.obstacles import inflate
+from quadwalk.route.obstacles import inflate, points_in_polygon
 
 RADIUS = 0.5
 MARGIN = 0.2
@@ -231,3 +234,320 @@ def test_turns_of_a_graph_chain_back_to_the_graph() -> None:
     assert q.total_length == pytest.approx(p.total_length, abs=1e-9)
     s = np.linspace(0, p.total_length, 500)
     np.testing.assert_allclose(q.evaluate(s).position, p.evaluate(s).position, atol=1e-9)
+
+
+# ------------------------------------------------------------------ polygons at scale
+# The issue's cases (issue 12): before, 200 thin triangles took minutes and
+# gigabytes. The bounds are generous for a loaded CI machine; the benchmark
+# (benchmarks/bench_route.py) reports the real times.
+
+FIELD_START, FIELD_GOAL = [-21.0, -21.0, 0.0], [21.0, 21.0, 0.5]
+
+
+def _away(c) -> bool:
+    return min(math.dist(c, FIELD_START[:2]), math.dist(c, FIELD_GOAL[:2])) > 3
+
+
+def thin_triangles(seed: int = 0, n: int = 200) -> Obstacles:
+    """``n`` thin triangles (long side 0.5-2 m, 0.05-0.25 m high) over 40 x 40 m."""
+    rng = np.random.default_rng(seed)
+    polys = []
+    while len(polys) < n:
+        c = rng.uniform(-19, 19, 2)
+        if not _away(c):
+            continue
+        L, th = rng.uniform(0.5, 2.0), rng.uniform(0, 2 * np.pi)
+        u = np.array([np.cos(th), np.sin(th)])
+        v = np.array([-u[1], u[0]])
+        apex = c + rng.uniform(-0.8, 0.8) * u * L / 2 + rng.uniform(0.05, 0.25) * v
+        polys.append(np.array([c - u * L / 2, c + u * L / 2, apex]))
+    return Obstacles(polygons=tuple(polys))
+
+
+def star_polygons(seed: int = 0, n: int = 100) -> Obstacles:
+    """``n`` star-shaped (mostly non-convex) polygons of 5-20 vertices, 0.2-1.5 m."""
+    rng = np.random.default_rng(seed)
+    polys = []
+    while len(polys) < n:
+        c = rng.uniform(-19, 19, 2)
+        if not _away(c):
+            continue
+        k = int(rng.integers(5, 21))
+        a = np.sort(rng.uniform(0, 2 * np.pi, k))
+        r = rng.uniform(0.5, 1.5) * rng.uniform(0.4, 1.0, k)
+        polys.append(c + np.c_[r * np.cos(a), r * np.sin(a)])
+    return Obstacles(polygons=tuple(polys))
+
+
+def wiggly_polygon(k: int = 2000) -> Obstacles:
+    """One non-convex polygon of ``k`` vertices, about 8 m across its middle."""
+    a = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    r = 8 + 1.5 * np.sin(7 * a) + 0.3 * np.sin(97 * a)
+    return Obstacles(polygons=(np.c_[r * np.cos(a), r * np.sin(a)],))
+
+
+def polygon_clearance(points, polygons) -> float:
+    """Least distance from points (m, 2) to the edges of the polygons, metres
+    (exact for the edges within 1 m of a point; farther ones do not matter)."""
+    from scipy.spatial import cKDTree
+
+    a = np.concatenate(polygons)
+    b = np.concatenate([np.roll(P, -1, axis=0) for P in polygons])
+    e = b - a
+    half = 0.5 * float(np.linalg.norm(e, axis=1).max())
+    near = cKDTree(0.5 * (a + b)).query_ball_point(points, 1.0 + half)
+    i = np.repeat(np.arange(len(points)), [len(n) for n in near])
+    if len(i) == 0:
+        return np.inf
+    k = np.concatenate([np.asarray(n, int) for n in near])
+    w = points[i] - a[k]
+    t = np.clip((w * e[k]).sum(-1) / (e[k] * e[k]).sum(-1), 0, 1)
+    return float(np.linalg.norm(w - t[:, None] * e[k], axis=-1).min())
+
+
+def assert_clear_of_polygons(route, obstacles: Obstacles, clearance: float) -> None:
+    """The route keeps ``clearance`` (< 1 m) from every polygon edge, and starts
+    outside them all (so, staying off the edges, never enters one)."""
+    path = build_path(route.graph)
+    assert abs(path.total_length - route.length) < 1e-9
+    p = path.evaluate(np.linspace(0, path.total_length, 50_000)).position
+    assert not any(points_in_polygon(p[0], P) for P in obstacles.polygons)
+    assert polygon_clearance(p, obstacles.polygons) > clearance * (1 - 1e-6) - 1e-9
+
+
+@pytest.mark.parametrize(
+    ("scene", "radius"),
+    [(thin_triangles, 0.5), (thin_triangles, 1.0), (star_polygons, 0.5), (wiggly_polygon, 0.5)],
+)
+def test_many_or_large_polygons_route_fast_and_clear(scene, radius: float) -> None:
+    obstacles = scene()
+    t0 = time.monotonic()
+    route = route_around_obstacles(FIELD_START, FIELD_GOAL, radius, obstacles, margin=MARGIN)
+    elapsed = time.monotonic() - t0
+    assert elapsed < 5.0, elapsed  # about 0.2-0.8 s on two cores (was 35-244 s)
+    assert route.length > math.dist(FIELD_START[:2], FIELD_GOAL[:2])
+    assert_clear_of_polygons(route, obstacles, max(radius, MARGIN))
+
+
+def _brute_force(monkeypatch) -> None:
+    """No cone test, no pair test and one grid cell: every tangent between
+    route circles goes to the exact collision tests."""
+
+    def all_pairs(scene, guard):
+        i, j = np.triu_indices(scene.n_node, 1)
+        return (2 * i[:, None] + [0, 0, 1, 1]).ravel(), (2 * j[:, None] + [0, 1, 0, 1]).ravel()
+
+    monkeypatch.setattr(obstacles_module, "_candidate_tangents", all_pairs)
+    monkeypatch.setattr(obstacles_module, "CONE_TOL", np.inf)
+    monkeypatch.setattr(obstacles_module, "H_FACTOR", 1e6)
+
+
+def random_polygon_scene(seed: int) -> tuple[Obstacles, np.random.Generator]:
+    rng = np.random.default_rng(seed)
+    polys = []
+    for _ in range(int(rng.integers(4, 12))):
+        c, k = rng.uniform(-5, 5, 2), int(rng.integers(3, 12))
+        a = np.sort(rng.uniform(0, 2 * np.pi, k))
+        r = rng.uniform(0.3, 2.0) * rng.uniform(0.1, 1, k)
+        polys.append(c + np.c_[r * np.cos(a), r * np.sin(a)])
+    nc = int(rng.integers(0, 5))
+    return Obstacles(rng.uniform(-5, 5, (nc, 2)), rng.uniform(0.1, 0.8, nc), tuple(polys)), rng
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_pruning_and_broad_phase_change_no_route(seed: int, monkeypatch) -> None:
+    """The cone and pair tests and the grid only skip work: the same shortest
+    route as testing every tangent exactly, and clear of every polygon."""
+    obstacles, rng = random_polygon_scene(seed)
+    start = [-7, rng.uniform(-3, 3), rng.uniform(-3, 3)]
+    goal = [7, rng.uniform(-3, 3), rng.uniform(-3, 3)]
+    radius, margin = float(rng.uniform(0.2, 1.0)), float(rng.uniform(0, 0.4))
+
+    def solve():
+        try:
+            return route_around_obstacles(start, goal, radius, obstacles, margin=margin)
+        except InputError as e:
+            return str(e)
+
+    fast = solve()
+    with monkeypatch.context() as m:
+        _brute_force(m)
+        slow = solve()
+    if isinstance(fast, str):
+        assert fast == slow
+        return
+    assert fast.length == pytest.approx(slow.length, abs=1e-9)
+    assert_clear_of_polygons(fast, obstacles, max(radius, margin))
+
+
+def test_a_convex_polygon_is_passed_along_its_side() -> None:
+    """The flat side is the common tangent of its two corner circles: the
+    route runs along it at exactly the clearance (no cover bumps)."""
+    box = np.array([[-2.0, -0.5], [2.0, -0.5], [2.0, 0.5], [-2.0, 0.5]])
+    route = route_around_obstacles([-5, 1.0, 0], [5, 1.0, 0], 0.3, Obstacles(polygons=(box,)))
+    # start and goal 0.5 m above the top side: straight over it at 0.5 m
+    assert route.length == pytest.approx(10.0, abs=1e-9)
+    obstacles = Obstacles(polygons=(box,))
+    route = route_around_obstacles([-5, 0.6, 0], [5, 0.6, 0], 0.3, obstacles, margin=0.2)
+    path = build_path(route.graph)
+    p = path.evaluate(np.linspace(0, path.total_length, 20000)).position
+    assert polygon_clearance(p, [box]) == pytest.approx(0.3, abs=1e-9)
+
+
+# ------------------------------------------------------------------ work budget
+
+
+def test_the_budget_refuses_huge_polygons_before_any_work() -> None:
+    rng = np.random.default_rng(0)
+    a = np.linspace(0, 2 * np.pi, 2000, endpoint=False)
+    ring = np.c_[np.cos(a), np.sin(a)]
+    obstacles = Obstacles(polygons=tuple(c + ring for c in rng.uniform(-50, 50, (200, 2))))
+    t0 = time.monotonic()
+    with pytest.raises(WorkLimitError, match=r"400000 polygon vertices: at most 20000"):
+        route_around_obstacles([-60, -60, 0], [60, 60, 0], 0.5, obstacles, margin=0.2)
+    assert time.monotonic() - t0 < 0.5
+    # the same from JSON: refused while reading, before the vertices are checked
+    doc = [{"polygon": (c + ring).tolist()} for c in rng.uniform(-50, 50, (20, 2))]
+    t0 = time.monotonic()
+    with pytest.raises(WorkLimitError, match=r"^the obstacles have 22000 polygon vertices: at"):
+        obstacles_from_json(doc)
+    assert time.monotonic() - t0 < 0.5
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        # 45 regular 100-gons: every vertex convex
+        (lambda rng: Obstacles(polygons=tuple(
+            c + 0.8 * np.c_[np.cos(t := np.linspace(0, 2 * np.pi, 100, endpoint=False)),
+                            np.sin(t)] for c in rng.uniform(-30, 30, (45, 2)))),
+         r"^the obstacles make 4500 route circles: at most 4000 \(fewer or simpler obstacles\)$"),
+        # 500 circles: 2 * 500 * 499 tangents
+        (lambda rng: Obstacles(rng.uniform(-30, 30, (500, 2)), np.full(500, 0.3)),
+         r"^the obstacles make 499000 candidate tangents: at most 400000 "),
+    ],
+)  # fmt: skip
+def test_the_budget_names_the_limit_and_the_value(make, message: str) -> None:
+    obstacles = make(np.random.default_rng(1))
+    t0 = time.monotonic()
+    with pytest.raises(WorkLimitError, match=message):
+        route_around_obstacles([-40, -40, 0], [40, 40, 0], 0.5, obstacles, margin=0.2)
+    assert time.monotonic() - t0 < 1.0
+
+
+def test_legs_between_waypoints_share_the_budget() -> None:
+    from quadwalk.route.plan import plan_route
+
+    # 100 circles spread thin: most of their 19,800 tangents are clear, and
+    # each of 49 legs would search them all.
+    rng = np.random.default_rng(3)
+    obstacles = Obstacles(rng.uniform(-150, 150, (100, 2)), rng.uniform(0.2, 0.8, 100))
+    centers, radii, _ = inflate(obstacles, MARGIN, RADIUS)
+    via = []
+    while len(via) < 48:
+        v = rng.uniform(-140, 140, 2)
+        if np.all(np.linalg.norm(centers - v, axis=1) > radii + 1):
+            via.append(v)
+    via.sort(key=lambda v: v[0])
+    t0 = time.monotonic()
+    with pytest.raises(WorkLimitError, match=r"^the route searches 49 legs of \d+ graph nodes: at"):
+        plan_route([-160, 0, 0], [160, 0, 0], RADIUS, via=via, obstacles=obstacles, margin=MARGIN)
+    assert time.monotonic() - t0 < 2.0  # refused once the shared graph is built
+    # fewer legs pass
+    plan = plan_route([-160, 0, 0], [160, 0, 0], RADIUS, via=via[::12], obstacles=obstacles,
+                      margin=MARGIN)  # fmt: skip
+    assert "through 4 waypoints" in plan.detail
+
+
+# ------------------------------------------------------------------ cancel and deadline
+
+
+@pytest.mark.parametrize("n_via", [0, 1])
+def test_a_cancel_from_another_thread_stops_planning(n_via: int) -> None:
+    from quadwalk.route.plan import plan_route
+
+    obstacles = thin_triangles()
+    free = [v for v in np.c_[np.linspace(-5, 5, 41), np.zeros(41)]
+            if polygon_clearance(v[None], obstacles.polygons) > 1.0]  # fmt: skip
+    via = free[:n_via]
+    cancel = threading.Event()
+    set_at = []
+
+    def later() -> None:
+        time.sleep(0.05)
+        set_at.append(time.monotonic())
+        cancel.set()
+
+    threading.Thread(target=later, daemon=True).start()
+    with pytest.raises(CancelledError, match="cancelled"):
+        plan_route(FIELD_START, FIELD_GOAL, 0.5, via=via, obstacles=obstacles, margin=MARGIN,
+                   cancel=cancel)  # fmt: skip
+    assert set_at and time.monotonic() - set_at[0] < 0.5
+    assert not isinstance(CancelledError("x"), InputError)
+    # set before: nothing is done
+    t0 = time.monotonic()
+    with pytest.raises(CancelledError):
+        route_around_obstacles(FIELD_START, FIELD_GOAL, 0.5, obstacles, cancel=cancel)
+    assert time.monotonic() - t0 < 0.05
+
+
+def test_a_passed_deadline_is_a_work_limit() -> None:
+    from quadwalk.route.plan import plan_route
+
+    t0 = time.monotonic()
+    with pytest.raises(WorkLimitError, match=r"^route planning took longer than 0\.0[0-9]* s$"):
+        plan_route(FIELD_START, FIELD_GOAL, 0.5, obstacles=thin_triangles(), margin=MARGIN,
+                   deadline=time.monotonic() + 0.02)  # fmt: skip
+    assert time.monotonic() - t0 < 0.5
+    # a deadline far enough changes nothing
+    obstacles = random_scene(0, 3)
+    a = route_around_obstacles([-4, 0, 0], [4, 0, 0], RADIUS, obstacles, margin=MARGIN)
+    b = route_around_obstacles([-4, 0, 0], [4, 0, 0], RADIUS, obstacles, margin=MARGIN,
+                               deadline=time.monotonic() + 60)  # fmt: skip
+    assert a.graph == b.graph
+
+
+# ------------------------------------------------------------------ numbers of any size
+
+BIG = 10**400  # what JSON "1000...0" (400 digits) decodes to
+
+
+@pytest.mark.parametrize(
+    ("doc", "message"),
+    [
+        ([{"center": [0, 0], "radius": BIG}],
+         "obstacle 1: radius must be > 0 and at most 10000 m, got 1e+400"),
+        ([{"center": [0, 0], "radius": 1}, {"center": [0, 0], "radius": -BIG}],
+         "obstacle 2: radius must be > 0 and at most 10000 m, got -1e+400"),
+        ([{"center": [BIG, 0], "radius": 1}],
+         "obstacle 1: center must be a number in [-1e+06, 1e+06] m, got 1e+400"),
+        ([{"center": [0, 2e6], "radius": 1}],
+         "obstacle 1: center must be a number in [-1e+06, 1e+06] m, got 2e+06"),
+        ([{"polygon": [[0, 0], [1, 0], [0, -3 * BIG]]}],
+         "obstacle 1: vertex 3 must be a number in [-1e+06, 1e+06] m, got -3e+400"),
+        ([{"center": [0, 0], "radius": 1e5}],
+         "obstacle 1: radius must be > 0 and at most 10000 m, got 100000"),
+        ([{"center": [0, 0], "radius": float("nan")}],
+         "obstacle 1: radius must be > 0 and at most 10000 m, got nan"),
+        ([{"center": [float("inf"), 0], "radius": 1}],
+         "obstacle 1: center must be a number in [-1e+06, 1e+06] m, got inf"),
+    ],
+)  # fmt: skip
+def test_obstacle_numbers_of_any_size_are_one_line_errors(doc, message: str) -> None:
+    with pytest.raises(InputError) as e:
+        obstacles_from_json(doc)
+    assert str(e.value) == message
+
+
+def test_huge_numbers_in_python_obstacles_and_poses_are_input_errors() -> None:
+    for obstacles in (
+        Obstacles(np.array([[1e300, 0.0]]), np.array([1.0])),
+        Obstacles(np.array([[0.0, 0.0]]), np.array([np.inf])),
+        Obstacles(polygons=(np.array([[0, 0], [1, 0], [0, 1e300]]),)),
+    ):
+        with pytest.raises(InputError, match="obstacle 1: "):
+            route_around_obstacles([-5, 0, 0], [5, 0, 0], 0.5, obstacles)
+    with pytest.raises(InputError, match=r"^start: pose must be within 1e"):
+        route_around_obstacles([-1e300, 0, 0], [5, 0, 0], 0.5, Obstacles())
+    with pytest.raises(InputError, match="minimum turning radius must be a number > 0 and at"):
+        route_around_obstacles([-5, 0, 0], [5, 0, 0], 1e300, Obstacles())

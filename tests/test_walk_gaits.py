@@ -126,3 +126,47 @@ def test_explicit_gaits_outside_their_range_are_clear_errors() -> None:
         walk(LINE, speed=3.0, gait="walk")
     with pytest.raises(InputError, match=r"too fast for a gallop"):
         walk(LINE, speed=9.0, gait="auto")
+
+
+# ------------------------------------------------------------------ speed profiles
+
+
+def test_a_speed_profile_in_time() -> None:
+    from quadwalk.gait.speed import TimeProfile
+
+    prof = TimeProfile((0.0, 6.0, 12.0), (0.8, 3.0, 3.0))
+    a = walk(LINE, speed=prof, fps=120.0, start_stop=False)
+    want = np.interp(a.time, prof.t, prof.v)
+    assert np.abs(a.speed - want).max() < 2e-3  # linear in time, as asked
+    assert a.s[-1] - a.s[0] == pytest.approx(170.0, abs=0.5)
+    assert {"walk", "trot", "canter"} <= set(a.frame_gait)
+
+
+def test_an_acceleration_no_dog_has_is_refused_naming_the_knots() -> None:
+    with pytest.raises(InputError, match=r"from knot 2 \(10 m, 0\.8 m/s\) to knot 3 \(11 m, "
+                                         r"4 m/s\) the dog would speed up at 12.8 m/s²"):  # fmt: skip
+        walk(LINE, speed=[(0.0, 0.8), (10.0, 0.8), (11.0, 4.0)])
+    with pytest.raises(InputError, match=r"slow down .* at most 5\.89 m/s²"):
+        walk(LINE, speed=[(0.0, 3.0), (1.0, 0.5)])
+    walk(LINE, speed=[(0.0, 0.8), (10.0, 0.8), (14.0, 3.0)], fps=20.0)  # 1.65 m/s² is fine
+
+
+def test_easing_takes_each_arc_as_fast_as_the_dog_can() -> None:
+    from quadwalk.cli import example_file
+    from quadwalk.gait.speed import EASE_ACCELERATION
+    from quadwalk.path import build_path, load_path_graph
+    from quadwalk.walkspec import ReachError
+
+    graph = load_path_graph(example_file("fig2"))
+    with pytest.raises(ReachError, match="minimum turning radius"):
+        walk(graph, speed=3.5, fps=30.0)
+    a = walk(graph, speed=3.5, fps=30.0, ease_arcs=True)
+    rep = check(a)
+    assert rep.ok, rep.table()
+    path = build_path(graph)
+    on_arc = path.is_arc[path.locate(a.s)[0]]
+    # Slower on every arc than asked, back up to the asked speed on the long straights.
+    assert a.speed[on_arc].max() < 3.0 and a.speed.max() == pytest.approx(3.5)
+    # Speed changes gently: at most the easing's acceleration.
+    dv = np.gradient(a.speed, a.s)
+    assert np.abs(a.speed * dv).max() < EASE_ACCELERATION * 1.05

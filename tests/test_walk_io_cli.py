@@ -50,6 +50,10 @@ DOCUMENTED = {
     "duty_factor": ((), "f8"),
     "phase_offsets": ((4,), "f8"),
     "gait": ((), "U"),
+    "gait_names": (("K",), "U"),
+    "gait_index": (("F",), "i1"),
+    "frame_duty": (("F",), "f8"),
+    "frame_offsets": (("F", 4), "f8"),
     "size": ((), "f8"),
     "path_json": ((), "U"),
 }
@@ -75,7 +79,7 @@ def test_npz_round_trip_keeps_every_documented_array(tmp_path, fig2_anim) -> Non
     with np.load(f, allow_pickle=False) as z:
         d = {k: z[k] for k in z.files}
     F, J, M = anim.n_frames, len(anim.skeleton), len(anim.segment_labels)
-    dims = {"F": F, "J": J, "M": M}
+    dims = {"F": F, "J": J, "M": M, "K": len(anim.gait_names)}
     for name, (shape, dt) in DOCUMENTED.items():
         assert name in d, name
         want = tuple(dims.get(x, x) for x in shape)
@@ -91,7 +95,9 @@ def test_npz_round_trip_keeps_every_documented_array(tmp_path, fig2_anim) -> Non
     assert set(d["label"]) == {
         f"{k}{i}" for i in range(1, 17) for k in "AL" if (i % 2) == (k == "A")
     }
-    assert str(d["gait"]) == "walk" and float(d["size"]) == 1.0
+    assert str(d["gait"]) == "auto" and float(d["size"]) == 1.0  # the default: chosen by speed
+    assert list(d["gait_names"]) == ["walk"] and not d["gait_index"].any()  # 1 m/s: a walk
+    np.testing.assert_allclose(d["frame_duty"], 0.70)
     assert json.loads(str(d["path_json"]))["closed"] is True
     # load -> save again: every array identical.
     back = load_animation(f)

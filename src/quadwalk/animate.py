@@ -26,7 +26,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from quadwalk.animation import Animation
-from quadwalk.body.ik import JOINT_LIMITS, MAX_EXTENSION, fore_leg_ik, hind_leg_ik
+from quadwalk.body.ik import (
+    JOINT_LIMITS,
+    MAX_EXTENSION,
+    fore_leg_ik,
+    hind_leg_ik,
+    limit_violations,
+)
 from quadwalk.body.skeleton import LEGS, Skeleton, dog_skeleton
 from quadwalk.body.torso import (
     LEAN_RAMP_TIME,
@@ -48,7 +54,14 @@ from quadwalk.body.transforms import (
 from quadwalk.budget import UNLIMITED, Budget, resolve
 from quadwalk.errors import InputError
 from quadwalk.gait.patterns import G, Gait, froude
-from quadwalk.gait.schedule import FootSchedule, Timeline, foot_schedule, make_timeline
+from quadwalk.gait.schedule import (
+    FootSchedule,
+    Timeline,
+    foot_schedule,
+    make_timeline,
+    speed_profile,
+)
+from quadwalk.gait.speed import eased
 from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.path.io import path_graph_to_dict
 from quadwalk.path.segments import Path
@@ -494,22 +507,37 @@ def _line_path(length: float) -> Path:
     )
 
 
-def _reachable(path: Path, size: float, gait: Gait, speed: float) -> bool:
+def _reachable(
+    path: Path, size: float, gait: Gait | str, speed: float, joints: bool = False
+) -> bool:
+    """Whether the dog walks ``path`` at ``speed`` within its legs' reach and its spine's
+    bend (and, with ``joints``, every joint's anatomical range)."""
     laps = max(1.0, np.ceil(4.0 / path.total_length)) if path.closed else 1.0
-    spec = walk_spec(
-        path,
-        speed=speed,
-        gait=gait,
-        fps=60.0,
-        laps=laps,
-        size=size,
-        start_stop=False,
-        budget=UNLIMITED,
-        refuse_too_fast=False,
-    )
+    try:
+        spec = walk_spec(
+            path,
+            speed=speed,
+            gait=gait,
+            fps=60.0,
+            laps=laps,
+            size=size,
+            start_stop=False,
+            budget=UNLIMITED,
+            refuse_too_fast=False,
+        )
+    except InputError:  # below the gait's range (a gallop asked to crawl)
+        return False
     plan = plan_walk(path, spec)
     spine_ok = np.abs(spine_bend(plan)).max() <= JOINT_LIMITS["spine"][1]
-    return bool(spine_ok and leg_extension(plan).max() <= MAX_EXTENSION)
+    if not joints:
+        return bool(spine_ok and leg_extension(plan).max() <= MAX_EXTENSION)
+    Q, ratio = _pose([plan])
+    if not spine_ok or ratio[0].max() > MAX_EXTENSION:
+        return False
+    from quadwalk.metrics import joint_angles
+
+    excess = limit_violations(joint_angles(_animation(plan, Q[0], {})))
+    return max(excess.values()) <= 0.0
 
 
 def min_turning_radius(size: float, gait: Gait, speed: float) -> float:
@@ -524,6 +552,60 @@ def min_turning_radius(size: float, gait: Gait, speed: float) -> float:
         else:
             lo = mid
     return float(hi)
+
+
+def max_arc_speed(radius: float, size: float, gait: Gait | str, top: float) -> float:
+    """Fastest speed (<= ``top``) at which this dog keeps to a steady circle of ``radius``
+    metres in ``gait`` (``auto``: the gait its speed chooses) within reach, spine bend and
+    joint limits, m/s (bisection)."""
+    circle = _circle_path(radius)
+    lo, hi = 0.05 * np.sqrt(size), top
+    if _reachable(circle, size, gait, hi, joints=True):
+        return float(hi)
+    for _ in range(12):
+        mid = 0.5 * (lo + hi)
+        if _reachable(circle, size, gait, mid, joints=True):
+            lo = mid
+        else:
+            hi = mid
+    return float(lo)
+
+
+#: Steepest lean (eq. 5) an eased walk takes an arc with: 30 degrees, V^2 = g R tan 30.
+MAX_EASED_LEAN = np.radians(30.0)
+
+
+def eased_for_arcs(
+    path: Path, speed: Any, gait: Gait | str, size: float, laps: float
+) -> Callable[[np.ndarray], np.ndarray]:
+    """``speed`` slowed for every arc the dog cannot take at it (see
+    :func:`~quadwalk.gait.speed.eased`): the fastest speed its legs and spine
+    keep to a steady circle of that radius, and no faster than a lean of
+    :data:`MAX_EASED_LEAN`; 5 % below that, as the ramp onto the arc asks a
+    little more than the steady circle."""
+    V = speed_profile(speed)
+    laps_n = int(np.ceil(laps)) if path.closed else 1
+    distance = path.total_length * (laps if path.closed else 1.0)
+    limit: dict[float, float] = {}
+    arcs = []
+    starts = np.concatenate([[0.0], np.cumsum(path.length)[:-1]])
+    for lap in range(laps_n):
+        for j in np.flatnonzero(path.is_arc):
+            s0 = lap * path.total_length + starts[j]
+            s1 = s0 + path.length[j]
+            if s0 >= distance:
+                continue
+            top = float(np.max(V(np.linspace(s0, min(s1, distance), 64))))
+            r = float(path.radius[j])
+            if r not in limit:
+                lean_cap = float(np.sqrt(np.tan(MAX_EASED_LEAN) * G * r))
+                limit[r] = 0.95 * max_arc_speed(r, size, gait, min(1.06 * top, lean_cap))
+            if limit[r] < top:
+                # The lean is smoothed over a window and the dog is a body long: hold the
+                # arc's speed that far beyond both of its ends.
+                margin = 0.6 * size + 0.5 * LEAN_RAMP_TIME * top
+                arcs.append((s0 - margin, s1 + margin, limit[r]))
+    return eased(V, arcs)
 
 
 def max_speed(size: float, gait: Gait) -> float:
@@ -583,21 +665,26 @@ def walk(
     graph: PathGraph | Path,
     *,
     speed: float | Sequence[tuple[float, float]] | Callable[[np.ndarray], np.ndarray] = 1.0,
-    gait: str | Gait = "walk",
+    gait: str | Gait = "auto",
     fps: float = 60.0,
     laps: float = 1.0,
     size: float = 1.0,
     start_stop: bool | None = None,
     budget: Budget | None = None,
+    ease_arcs: bool = False,
 ) -> Animation:
     """Make one dog walk a path graph.
 
     Parameters
     ----------
     graph : PathGraph or Path
-    speed : float, list of (s, V) knots, or callable V(s)
-        Body speed, m/s.
-    gait : {"walk", "trot", "pace"} or Gait
+    speed : float, list of (s, V) knots, TimeProfile, or callable V(s)
+        Body speed, m/s; a profile in arc length (metres : m/s) or in time
+        (:class:`~quadwalk.gait.speed.TimeProfile`). Changes of speed beyond
+        what a dog can do (0.6 g) are refused, naming the knots.
+    gait : "auto", one of :data:`~quadwalk.gait.patterns.GAITS`, or a Gait
+        ``auto`` (the default) chooses walk, trot, canter or gallop along
+        the walk by speed (:mod:`quadwalk.gait.select`).
     fps : float
         Frames per second.
     laps : float
@@ -611,6 +698,10 @@ def walk(
         Frames and memory the walk may take (:mod:`quadwalk.budget`); default
         ``Budget.from_env()``: 1e6 frames / 2 GB unless ``QUADWALK_MAX_FRAMES``
         or ``QUADWALK_MAX_MEMORY`` say otherwise.
+    ease_arcs : bool
+        Take an arc too tight for the asked speed at the fastest speed the
+        dog can, slowing before it and speeding up after it
+        (:func:`~quadwalk.gait.speed.eased`), instead of refusing the path.
 
     Raises
     ------
@@ -630,6 +721,7 @@ def walk(
                 "laps": laps,
                 "size": size,
                 "start_stop": start_stop,
+                "ease_arcs": ease_arcs,
             }
         ],
         budget=budget,
@@ -643,7 +735,8 @@ def walk_many(dogs: Sequence[dict[str, Any]], *, budget: Budget | None = None) -
     ----------
     dogs : sequence of dict
         Each with ``graph`` (PathGraph or Path) and optionally ``speed``,
-        ``gait``, ``fps``, ``laps``, ``size``, ``start_stop`` as for :func:`walk`.
+        ``gait``, ``fps``, ``laps``, ``size``, ``start_stop``, ``ease_arcs`` as
+        for :func:`walk`.
     budget : Budget or None
         As for :func:`walk`, for all the dogs together (they are posed at once).
     """
@@ -653,10 +746,15 @@ def walk_many(dogs: Sequence[dict[str, Any]], *, budget: Budget | None = None) -
         g = d["graph"]
         path = build_path(g) if isinstance(g, PathGraph) else g
         try:
+            speed = d.get("speed", 1.0)
+            if d.get("ease_arcs"):
+                speed = eased_for_arcs(
+                    path, speed, d.get("gait", "auto"), d.get("size", 1.0), d.get("laps", 1.0)
+                )
             spec = walk_spec(
                 path,
-                speed=d.get("speed", 1.0),
-                gait=d.get("gait", "walk"),
+                speed=speed,
+                gait=d.get("gait", "auto"),
                 fps=d.get("fps", 60.0),
                 laps=d.get("laps", 1.0),
                 size=d.get("size", 1.0),

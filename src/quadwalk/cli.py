@@ -166,19 +166,30 @@ def cmd_path(args: argparse.Namespace) -> int:
     return 0
 
 
-def parse_speed(text: str) -> float | list[tuple[float, float]]:
-    """``--speed``: a number of m/s, or ``s:V`` knots separated by commas."""
+def parse_speed(text: str) -> Any:
+    """``--speed``: a number of m/s, or knots separated by commas: ``s:V`` in arc length
+    (metres) or ``Ts:V`` in time (seconds, e.g. ``0s:0.8,10s:3``)."""
+    from quadwalk.gait.speed import TimeProfile
+
     try:
         if ":" not in text:
             return float(text)
-        knots = []
-        for part in text.split(","):
-            a, b = part.split(":")
-            knots.append((float(a), float(b)))
-        return knots
+        knots = [part.split(":") for part in text.split(",")]
+        in_time = [a.strip().endswith("s") for a, _ in knots]
+        if any(in_time) and not all(in_time):
+            raise argparse.ArgumentTypeError(
+                f"speed knots are all in metres (s:V) or all in seconds (Ts:V), got {text!r}"
+            )
+        if all(in_time):
+            t = tuple(float(a.strip()[:-1]) for a, _ in knots)
+            return TimeProfile(t, tuple(float(b) for _, b in knots))
+        return [(float(a), float(b)) for a, b in knots]
+    except InputError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected a speed in m/s or s:V knots like 0:0.8,20:1.2, got {text!r}"
+            f"expected a speed in m/s, s:V knots like 0:0.8,20:1.2 (metres), or Ts:V knots "
+            f"like 0s:0.8,10s:3 (seconds), got {text!r}"
         ) from None
 
 
@@ -209,13 +220,15 @@ def cmd_walk(args: argparse.Namespace) -> int:
         "size": args.size,
         "start_stop": args.start_stop,
     }
-    # Refuse before importing the motion code (a second of imports).
-    walk_spec(path, **kwargs, budget=budget, names=WALK_FLAGS | {"path": str(args.file)})
+    # Refuse before importing the motion code (a second of imports); an arc taken too
+    # fast is only known once eased, so --ease-arcs skips the speed's early refusal.
+    walk_spec(path, **kwargs, budget=budget, names=WALK_FLAGS | {"path": str(args.file)},
+              refuse_too_fast=not args.ease_arcs)  # fmt: skip
 
     from quadwalk.animate import walk
     from quadwalk.animation import save_animation
 
-    anim = walk(graph, **kwargs, budget=budget)
+    anim = walk(graph, **kwargs, budget=budget, ease_arcs=args.ease_arcs)
     save_animation(anim, out)
     print(
         f"wrote {out}: {anim.n_frames} frames at {anim.fps:g} fps, "
@@ -418,9 +431,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--speed",
         type=parse_speed,
         default=1.0,
-        metavar="V|s:V,s:V,...",
-        help="body speed, m/s (default 1), or a profile of (arc length m: speed "
-        "m/s) knots, linear between them, e.g. 0:0.8,20:1.2",
+        metavar="V|s:V,...|Ts:V,...",
+        help="body speed, m/s (default 1), or a profile of knots linear between them: "
+        "arc length (m) : speed, e.g. 0:0.8,20:3, or time (s) : speed, e.g. 0s:0.8,10s:3",
+    )
+    w.add_argument(
+        "--ease-arcs",
+        action="store_true",
+        help="take arcs too tight for the speed as fast as the dog can, slowing before and "
+        "speeding up after them, instead of refusing the path",
     )
     w.add_argument(
         "--gait",

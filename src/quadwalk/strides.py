@@ -27,7 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 #: Largest deviation from 1/2 of a pair's lag for a symmetric gait, cycles.
 SYMMETRY_TOL = 0.12
@@ -93,15 +93,22 @@ def _touchdowns(contact: NDArray[np.bool_], time: NDArray[np.float64]) -> list[N
     return out
 
 
-def classify(duty: NDArray[np.float64], limb_phase: NDArray[np.float64]) -> NDArray[np.str_]:
-    """Gait names of strides from their duty factors (N, 4) and limb phases (N, 4)."""
+def classify(
+    duty: NDArray[np.float64], limb_phase: NDArray[np.float64], resolution: ArrayLike = 0.0
+) -> NDArray[np.str_]:
+    """Gait names of strides from their duty factors (N, 4) and limb phases (N, 4);
+    ``resolution`` (cycles, per stride or one for all) widens the tolerances to what the
+    frame rate can tell apart."""
+    res = np.asarray(resolution, dtype=float)
+    sym_tol = np.maximum(SYMMETRY_TOL, res)
+    together = np.maximum(TOGETHER, res)
 
     def lag(a: int, b: int) -> NDArray[np.float64]:
         return (limb_phase[:, b] - limb_phase[:, a]) % 1.0
 
     hind, fore = lag(_LH, _RH), lag(_LF, _RF)
     p = limb_phase[:, _LF]  # LF after LH
-    symmetric = (np.abs(hind - 0.5) < SYMMETRY_TOL) & (np.abs(fore - 0.5) < SYMMETRY_TOL)
+    symmetric = (np.abs(hind - 0.5) < sym_tol) & (np.abs(fore - 0.5) < sym_tol)
     near = lambda x, c: np.abs((x - c + 0.5) % 1.0 - 0.5)  # noqa: E731  (distance on the circle)
     sym = np.where(near(p, 0.5) < 0.125, "trot", np.where(near(p, 0.0) < 0.125, "pace", "walk"))
     diag = np.minimum(near(limb_phase[:, _LH], limb_phase[:, _RF]),
@@ -109,7 +116,7 @@ def classify(duty: NDArray[np.float64], limb_phase: NDArray[np.float64]) -> NDAr
     lead_hind = np.sign(0.5 - hind)  # +: LH then RH within the first half cycle
     lead_fore = np.sign(0.5 - fore)
     gallop = np.where(lead_hind == lead_fore, "transverse-gallop", "gallop")
-    asym = np.where(diag < TOGETHER, "canter", gallop)
+    asym = np.where(diag < together, "canter", gallop)
     out = np.where(symmetric, sym, asym).astype("<U17")
     # A pair neither half a cycle apart nor clearly asymmetric: between gaits.
     unclear = ~symmetric & ((np.abs(hind - 0.5) < 0.3) ^ (np.abs(fore - 0.5) < 0.3))
@@ -164,7 +171,8 @@ def strides(
         limb[:, leg] = np.where(ok, (tds[np.minimum(j, len(tds) - 1)] - c0) / C % 1.0, np.nan)
     cv = np.concatenate([[0.0], np.cumsum(speed)])
     v = (cv[end] - cv[start]) / (end - start)
-    gait = classify(duty, np.nan_to_num(limb))
+    # Events are known to a frame: 1.5 frames of the stride is as fine as it can tell.
+    gait = classify(duty, np.nan_to_num(limb), 1.5 / (end - start))
     # Legs that disagree on their duty factor, or a lone stride between others: a gait
     # change under way, not a gait.
     gait[np.ptp(duty, axis=1) > DUTY_SPREAD] = "transition"

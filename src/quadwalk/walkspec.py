@@ -23,8 +23,9 @@ from quadwalk.body.skeleton import dog_skeleton
 from quadwalk.budget import Budget, resolve, walk_memory
 from quadwalk.errors import InputError
 from quadwalk.gait.patterns import AUTO, GAITS, Gait, get_gait, stride_length
-from quadwalk.gait.schedule import speed_profile
+from quadwalk.gait.schedule import SpeedProfile, speed_profile
 from quadwalk.gait.select import AUTO_GAITS, check_gait_range
+from quadwalk.gait.speed import MAX_ACCELERATION, acceleration_along, check_acceleration
 from quadwalk.path.segments import Path
 
 HIP_HEIGHT = 0.37  # standing hip joint height, size 1, metres (for stride length)
@@ -207,6 +208,7 @@ def walk_spec(
         lead = float(stride_length(GAITS["walk"] if g == AUTO else g, v0, hip_h))
     if refuse_too_fast:
         _refuse_too_fast(path, g, size, distance, body)
+    _check_acceleration(V, distance, label["speed"])
     lam_max = float(longest_stride(g, probe.max(), hip_h))
     pad = 2.0 * lam_max + 1.5 * size
     grid_step = GRID_STEP * size
@@ -248,6 +250,23 @@ def walk_spec(
         blame=blame,
         detail=detail,
     )
+
+
+def _check_acceleration(V: Callable[[np.ndarray], np.ndarray], distance: float, name: str) -> None:
+    """A profile asking more acceleration than a dog has is refused, naming its knots
+    (or, for a function, where)."""
+    if isinstance(V, SpeedProfile):
+        if len(V.s) > 1:
+            check_acceleration(V.s, V.v, where=name)
+        return
+    s = np.linspace(0.0, distance, _DURATION_PROBE)
+    a = np.abs(acceleration_along(V, s))
+    k = int(np.argmax(a))
+    if a[k] > MAX_ACCELERATION * 1.001:
+        raise InputError(
+            f"{name}: at {s[k]:.3g} m the dog would change speed at {a[k]:.3g} m/s²; a dog "
+            f"manages at most {MAX_ACCELERATION:.3g} m/s² (0.6 g, Williams et al. 2009)"
+        )
 
 
 def check_frames(spec: WalkSpec, frames: int) -> None:

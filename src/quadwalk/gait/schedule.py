@@ -69,9 +69,14 @@ class SpeedProfile:
 def speed_profile(
     spec: float | SpeedProfile | Sequence[tuple[float, float]] | Callable[[np.ndarray], np.ndarray],
 ) -> Callable[[np.ndarray], np.ndarray]:
-    """A vectorised ``V(s)`` from a constant, (s, V) knots, a profile or a function."""
+    """A vectorised ``V(s)`` from a constant, (s, V) knots, a profile in arc length or
+    in time (:class:`~quadwalk.gait.speed.TimeProfile`), or a function."""
+    from quadwalk.gait.speed import TimeProfile
+
     if isinstance(spec, SpeedProfile):
         return spec
+    if isinstance(spec, TimeProfile):
+        return SpeedProfile(*spec.knots_in_arc_length())
     if callable(spec):
         fn = spec
 

@@ -116,7 +116,7 @@ MAX_TANGENTS = 400_000
 #: tests) of one planning, at most.
 MAX_COLLISION_TESTS = 6_000_000
 #: Graph nodes searched, summed over the legs between waypoints, at most.
-MAX_SEARCH_NODES = 2_500_000
+MAX_SEARCH_NODES = 2_000_000
 #: Tangent points this far (as a sine) outside a vertex circle's cone still count:
 #: a point so far out lies inside the neighbouring capsule by less than the
 #: contact tolerance, so the collision test, not the cone, decides.
@@ -580,22 +580,34 @@ class _Grid:
         cnt = self.start[cells + 1] - st
         return np.repeat(owner, cnt), self.objects[_ranges(st, cnt)]
 
-    def near_circles(self, c: NDArray, r: NDArray) -> tuple[NDArray, NDArray]:
-        """(circle, shape) pairs, unique, for shapes listed in cells a circle's box meets."""
+    def near_circles(
+        self, c: NDArray, r: NDArray, guard: _Guard
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """(circle, shape) pairs, unique, for every shape that may reach a
+        circle's rim: listed in the cell of a rim sample. The rim is sampled at
+        most one cell apart, so a shape touching it at some point is listed in
+        the cell of the sample within half a cell of that point."""
+        none = np.zeros(0, np.intp)
         if self.n == 0 or len(r) == 0:
-            return np.zeros(0, np.intp), np.zeros(0, np.intp)
-        i0 = np.floor((c - r[:, None] - self.origin) / self.h).astype(np.intp)
-        i1 = np.floor((c + r[:, None] - self.origin) / self.h).astype(np.intp)
-        i0 = np.clip(i0, 0, [self.nx - 1, self.ny - 1])
-        i1 = np.clip(i1, 0, [self.nx - 1, self.ny - 1])
-        wx, wy = i1[:, 0] - i0[:, 0] + 1, i1[:, 1] - i0[:, 1] + 1
-        cnt = wx * wy
-        owner = np.repeat(np.arange(len(r)), cnt)
-        local = _ranges(np.zeros(len(r), np.intp), cnt)
-        cells = (i0[owner, 1] + local // wx[owner]) * self.nx + i0[owner, 0] + local % wx[owner]
-        o, s = self.candidates(owner, cells)
-        key = np.unique(o.astype(np.int64) * self.n + s)
-        return (key // self.n).astype(np.intp), (key % self.n).astype(np.intp)
+            return none, none
+        ns = np.maximum(np.ceil(TWO_PI * r / self.h), 4).astype(np.intp)
+        # Cut into chunks of about CHUNK // 8 samples (the candidates are more).
+        ends = np.searchsorted(np.cumsum(ns), np.arange(CHUNK // 8, ns.sum(), CHUNK // 8))
+        out_c, out_s = [none], [none]
+        for lo, hi in itertools.pairwise(np.unique(np.r_[0, ends + 1, len(r)])):
+            lo, hi = int(lo), min(int(hi), len(r))
+            if hi <= lo:
+                continue
+            owner = np.repeat(np.arange(lo, hi), ns[lo:hi])
+            t = TWO_PI * _ranges(np.zeros(hi - lo, np.intp), ns[lo:hi]) / ns[owner]
+            pts = c[owner] + r[owner, None] * np.c_[np.cos(t), np.sin(t)]
+            cells, _ = self.lookup(pts)
+            o, sh = self.candidates(owner, cells)
+            key = np.unique(o.astype(np.int64) * self.n + sh)
+            out_c.append((key // self.n).astype(np.intp))
+            out_s.append((key % self.n).astype(np.intp))
+            guard(len(pts) + len(o))
+        return np.concatenate(out_c), np.concatenate(out_s)
 
 
 def _point_segment_d2(
@@ -960,8 +972,7 @@ def _obstacle_graph(scene: _Scene, guard: _Guard) -> _ObstacleGraph:
     guard()
     ok[ok] = _segments_clear(p_a[ok], p_b[ok], grid, guard)
     # Where disks cut route circles, and which capsules come near them.
-    circ, shape = grid.near_circles(scene.node_c, scene.node_r)
-    guard(len(circ))
+    circ, shape = grid.near_circles(scene.node_c, scene.node_r, guard)
     disk = shape < scene.n_disk
     ci, k = circ[disk], shape[disk]
     D = np.linalg.norm(scene.node_c[ci] - grid.a[k], axis=1)
@@ -1331,7 +1342,7 @@ def _search(
             else:
                 sweep = _arc_key(angles[s], node_angle[nodes], sense)
             free = _pose_arcs_free(
-                og, C[ci], R[ci], sense, angles[s], node_angle[nodes], sweep, kind
+                og, C[ci], R[ci], sense, angles[s], node_angle[nodes], sweep, kind, guard
             )
             nodes, sweep = nodes[free], sweep[free]
             special = 2 * T + 2 * g + s
@@ -1385,6 +1396,7 @@ def _pose_arcs_free(
     angles: NDArray,
     sweep: NDArray,
     kind: str,
+    guard: _Guard,
 ) -> NDArray[np.bool_]:
     """Which arcs between a pose and tangent points on its circle enter no obstacle.
 
@@ -1393,7 +1405,7 @@ def _pose_arcs_free(
     """
     scene, grid = og.scene, og.grid
     c1, r1 = c[None], np.array([r])
-    _, shape = grid.near_circles(c1, r1)
+    _, shape = grid.near_circles(c1, r1, guard)
     disk = shape < scene.n_disk
     k = shape[disk]
     D = np.linalg.norm(grid.a[k] - c, axis=1)
@@ -1410,12 +1422,14 @@ def _pose_arcs_free(
             bk = _arc_key(pose_angle, bang, sense)
         free = sweep < bk.min()
     caps = shape[~disk]
-    if len(caps) and free.any():
-        idx = np.flatnonzero(free)
-        it = np.repeat(idx, len(caps))
-        cp = np.tile(caps, len(idx))
-        k0 = np.full(len(it), _arc_key(np.array(pose_angle), 0.0, sense))
-        if kind == "goal":
+    rows = max(1, CHUNK // max(len(caps), 1))
+    idx = np.flatnonzero(free) if len(caps) else np.zeros(0, np.intp)
+    for i in range(0, len(idx), rows):
+        it = np.repeat(idx[i : i + rows], len(caps))
+        cp = np.tile(caps, len(idx[i : i + rows]))
+        if kind == "start":
+            k0 = np.full(len(it), _arc_key(np.array(pose_angle), 0.0, sense))
+        else:
             k0 = _arc_key(angles[it], 0.0, sense)
         hit = _arcs_hit_capsules(
             np.broadcast_to(c, (len(it), 2)),
@@ -1428,4 +1442,5 @@ def _pose_arcs_free(
             grid.r[cp],
         )
         free[it[hit]] = False
+        guard(2 * len(it))
     return free
