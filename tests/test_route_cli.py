@@ -181,3 +181,36 @@ def test_goal_inside_an_obstacle_names_it(tmp_path, capsys) -> None:
         str(obs),
     )
     assert code == 2 and "malformed JSON at line 1" in err
+
+
+@pytest.mark.parametrize(
+    ("obstacles", "argv", "message"),
+    [
+        (None, ["--start", "1" + "0" * 400 + ",0,0"], "--start: x and y must be within 1e+06 m"),
+        (None, ["--goal", "5,0,1e400"], "--goal: the heading must be within 1e+06 degrees"),
+        (None, ["--via", "2e6,1"], "--via #1: x and y must be within 1e+06 m, got '2e6,1'"),
+        (None, ["--min-radius", "1e400"], "--min-radius must be a finite number > 0 and at most"),
+        (None, ["--min-radius", "1e5"], "at most 10000 m, got 100000"),
+        ('[{"center": [3, 0], "radius": 1' + "0" * 400 + "}]",
+         [], "obstacle 1: radius must be > 0 and at most 10000 m, got 1e+400"),
+        ('[{"center": [3, -1' + "0" * 400 + '], "radius": 1}]',
+         [], "obstacle 1: center must be a number in [-1e+06, 1e+06] m, got -1e+400"),
+        ('[{"polygon": [[0, 5], [1, 5], [1, 1' + "0" * 5000 + "]]}]", [], "malformed JSON"),
+        (json.dumps([{"polygon": [[math.cos(t), 5 + math.sin(t)]
+                                  for t in np.linspace(0, 6, 21_000)]}]),
+         [], "21000 polygon vertices: at most 20000"),
+    ],
+)  # fmt: skip
+def test_numbers_of_any_size_are_one_line_errors(tmp_path, capsys, obstacles, argv, message):
+    base = {"--start": "0,0,0", "--goal": "8,0,0", "--min-radius": "0.5"}
+    for flag, value in zip(argv[::2], argv[1::2], strict=True):
+        base[flag] = value
+    args = [x for kv in base.items() for x in kv]
+    if obstacles is not None:
+        f = tmp_path / "obs.json"
+        f.write_text(obstacles)
+        args += ["--obstacles", str(f)]
+    code, _, err = run(capsys, "route", *args)
+    assert code == 2
+    assert err.count("\n") == 1 and len(err) < 300, err[:500]
+    assert message in err
