@@ -1,16 +1,113 @@
 """Route benchmarks: ``python benchmarks/bench_route.py``.
 
 Prints the time for shortest Dubins paths of 100,000 random pose pairs (target
-<= 0.06 s) and for routing among 200 obstacle circles (target < 0.5 s); best of
-several runs.
+<= 0.06 s, best of several runs), then the median time of routing across a
+40 x 40 m field (R = 0.5 m, margin 0.2 m) among
+
+* 200 obstacle circles (target < 0.5 s),
+* 200 thin triangles (sides 0.5-2 m, 0.05-0.25 m high; target < 2 s),
+* 100 star-shaped polygons of 5-20 vertices (target < 1 s),
+* one non-convex polygon of 2000 vertices (target < 2 s),
+
+with the work they take against the budget of :mod:`quadwalk.route.obstacles`.
+Before issue 12 the polygon cases took 35.6 s, 75.9 s and 244 s (and up to
+2.9 GB): every polygon was covered by up to 64 circles.
 """
 
 from __future__ import annotations
 
+import statistics
+import time
+from collections.abc import Callable
+
 import numpy as np
 
 from quadwalk.route import Obstacles, route_around_obstacles, shortest_dubins
+from quadwalk.route import obstacles as obstacles_module
 from timing import best_of
+
+START, GOAL = [-21.0, -21.0, 0.0], [21.0, 21.0, 0.5]
+
+
+def _away(c: np.ndarray) -> bool:
+    return min(np.linalg.norm(c - START[:2]), np.linalg.norm(c - GOAL[:2])) > 3
+
+
+def circles(seed: int = 0, n: int = 200) -> Obstacles:
+    """``n`` circles of radius 0.2-0.8 m."""
+    rng = np.random.default_rng(seed)
+    centers: list[np.ndarray] = []
+    while len(centers) < n:
+        c = rng.uniform(-20, 20, 2)
+        if _away(c):
+            centers.append(c)
+    return Obstacles(np.array(centers), rng.uniform(0.2, 0.8, n))
+
+
+def thin_triangles(seed: int = 0, n: int = 200) -> Obstacles:
+    """``n`` thin triangles: long side 0.5-2 m, apex 0.05-0.25 m off it."""
+    rng = np.random.default_rng(seed)
+    polys = []
+    while len(polys) < n:
+        c = rng.uniform(-19, 19, 2)
+        if not _away(c):
+            continue
+        L, th = rng.uniform(0.5, 2.0), rng.uniform(0, 2 * np.pi)
+        u = np.array([np.cos(th), np.sin(th)])
+        v = np.array([-u[1], u[0]])
+        apex = c + rng.uniform(-0.8, 0.8) * u * L / 2 + rng.uniform(0.05, 0.25) * v
+        polys.append(np.array([c - u * L / 2, c + u * L / 2, apex]))
+    return Obstacles(polygons=tuple(polys))
+
+
+def star_polygons(seed: int = 0, n: int = 100) -> Obstacles:
+    """``n`` star-shaped polygons of 5-20 vertices, up to 1.5 m from their centre."""
+    rng = np.random.default_rng(seed)
+    polys = []
+    while len(polys) < n:
+        c = rng.uniform(-19, 19, 2)
+        if not _away(c):
+            continue
+        k = int(rng.integers(5, 21))
+        a = np.sort(rng.uniform(0, 2 * np.pi, k))
+        r = rng.uniform(0.5, 1.5) * rng.uniform(0.4, 1.0, k)
+        polys.append(c + np.c_[r * np.cos(a), r * np.sin(a)])
+    return Obstacles(polygons=tuple(polys))
+
+
+def wiggly_polygon(k: int = 2000) -> Obstacles:
+    """One non-convex polygon of ``k`` vertices, radius 8 +- 1.8 m."""
+    a = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    r = 8 + 1.5 * np.sin(7 * a) + 0.3 * np.sin(97 * a)
+    return Obstacles(polygons=(np.c_[r * np.cos(a), r * np.sin(a)],))
+
+
+def median_ms(fn: Callable[[], object], repeat: int = 5) -> float:
+    """Median wall time of ``repeat`` calls, milliseconds (after one warm-up)."""
+    fn()
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def collision_tests(obstacles: Obstacles) -> int:
+    """Collision tests one routing counts against MAX_COLLISION_TESTS."""
+    seen = []
+    init = obstacles_module._Guard.__init__
+
+    def spy(self, *args) -> None:
+        init(self, *args)
+        seen.append(self)
+
+    obstacles_module._Guard.__init__ = spy
+    try:
+        route_around_obstacles(START, GOAL, 0.5, obstacles, margin=0.2)
+    finally:
+        obstacles_module._Guard.__init__ = init
+    return seen[-1].tests
 
 
 def main() -> None:
@@ -22,23 +119,21 @@ def main() -> None:
     t = best_of(lambda: shortest_dubins(a, b, 1.0), 7)
     print(f"dubins: {n} pose pairs in {t:.4f} s (target <= 0.06 s)")
 
-    centers = []
-    while len(centers) < 200:
-        c = rng.uniform(-20, 20, 2)
-        if min(np.linalg.norm(c - [-21, -21]), np.linalg.norm(c - [21, 21])) > 3:
-            centers.append(c)
-    obstacles = Obstacles(np.array(centers), rng.uniform(0.2, 0.8, 200))
-    start, goal = [-21.0, -21.0, 0.0], [21.0, 21.0, 0.5]
-
-    def route():
-        return route_around_obstacles(start, goal, 0.5, obstacles, margin=0.2)
-
-    r = route()
-    t = best_of(route, 5)
-    print(
-        f"obstacles: 200 circles in {t:.4f} s (target < 0.5 s); "
-        f"route {r.length:.3f} m along {len(r.graph.circles) - 2} obstacles"
-    )
+    budget = obstacles_module.MAX_COLLISION_TESTS
+    for name, obstacles, target in (
+        ("200 circles", circles(), 500),
+        ("200 thin triangles", thin_triangles(), 2000),
+        ("100 polygons", star_polygons(), 1000),
+        ("one 2000-vertex polygon", wiggly_polygon(), 2000),
+    ):
+        r = route_around_obstacles(START, GOAL, 0.5, obstacles, margin=0.2)
+        ms = median_ms(lambda o=obstacles: route_around_obstacles(START, GOAL, 0.5, o, margin=0.2))
+        used = collision_tests(obstacles) / budget
+        print(
+            f"obstacles: {name}: median {ms:.0f} ms (target < {target} ms); "
+            f"{len(r.radii)} route circles, {used:.0%} of the collision budget; "
+            f"route {r.length:.3f} m along {len(r.graph.circles) - 2} circles"
+        )
 
 
 if __name__ == "__main__":
