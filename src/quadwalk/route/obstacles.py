@@ -42,31 +42,49 @@ every circle: 200 thin triangles (a 10 KB file) took 431 s and 2.9 GB. Now:
   collision tests, so no bumps of a cover narrow the gaps either.
 * Before any tangent is computed, a pair of route circles is kept only if a
   line at the pair's bearing, turned by at most ``asin((r_a + r_b) / D)``
-  (how far a common tangent turns from the centre line), fits both cones.
-  On a convex polygon this keeps only neighbouring vertices, so a polygon of
-  2000 vertices gives thousands of candidate tangents, not millions. The
-  test drops only tangents the collision test would reject, so the graph, and
-  every route of circles alone, is the same as without it.
+  (how far a common tangent turns from the centre line), fits both cones (a
+  test without trigonometry), and then only those of its four tangents whose
+  direction (``asin(k / D)`` off the centre line, ``k`` the signed radii)
+  puts both tangent points in their cones. On a convex polygon only
+  neighbouring vertices pass, so a polygon of 2000 vertices gives thousands
+  of candidate tangents, not millions. The tests drop only tangents the
+  collision test would reject, so the graph, and every route, is the same as
+  without them (the tests check this against testing every tangent).
 * The collision broad phase is a uniform grid of the obstacles' shapes. A
-  segment is walked from both ends one cell per round and dropped at its
-  first hit; most tangents in a crowded field are blocked within a few metres,
-  so the work follows the free length of the segments, not the size of the
-  field. Arcs are tested exactly against the capsules near their circle.
+  segment is walked from both ends at once, one sample per end and round, and
+  dropped at its first hit; in empty space a sample jumps as far as the grid
+  is empty around it (a chessboard distance transform). Most tangents in a
+  crowded field are blocked within a few metres and free ones cross empty
+  space in a few jumps, so the work follows the segments' length near
+  obstacles, not the size of the field. Arcs are tested exactly against the
+  capsules near their circle.
+* Legs between waypoints share the tangents between route circles; each leg
+  adds only its own start and goal tangents and searches the graph.
 
 Work budget and cancellation
 ----------------------------
 The size of the problem is checked before the work it sizes, and refused with
-one line (:class:`~quadwalk.errors.WorkLimitError`, an
-:class:`~quadwalk.errors.InputError`) above: :data:`MAX_POLYGON_VERTICES`
-polygon vertices, :data:`MAX_ROUTE_CIRCLES` route circles (the pair test is
-quadratic in them) and :data:`MAX_TANGENTS` candidate tangents (the memory and
-the collision tests grow with them); :data:`MAX_SHAPE_TESTS` exact tests of a
-segment or arc against a shape is a last guard against crowded grid cells.
-These limits keep anything accepted to about 2 s and 500 MB on two cores.
+one line naming the limit and the value
+(:class:`~quadwalk.errors.WorkLimitError`, an
+:class:`~quadwalk.errors.InputError`: the HTTP API answers 422):
+:data:`MAX_POLYGON_VERTICES` polygon vertices (checked while reading a file,
+before its vertices are validated), :data:`MAX_ROUTE_CIRCLES` route circles
+(the pair test looks at every pair), :data:`MAX_TANGENTS` candidate tangents
+(counted as the pair test finds them, before their arrays exist; memory and
+collision tests grow with them) and :data:`MAX_SEARCH_NODES` graph nodes
+summed over the legs (before the first leg is searched). How much collision
+testing a scene takes depends on where its tangents run, so
+:data:`MAX_COLLISION_TESTS` is counted as the tests are made. Together they
+keep anything accepted to about 2 s and a few hundred MB on two shared cores
+(the largest arrays are a few per candidate tangent, and every vectorised
+step works on at most :data:`CHUNK` elements).
+
 ``cancel`` (a :class:`threading.Event`) is looked at between chunks of work and
 raises :class:`~quadwalk.errors.CancelledError` within about 0.1 s of being
 set; ``deadline`` (a :func:`time.monotonic` value) raises
-:class:`~quadwalk.errors.WorkLimitError` once passed.
+:class:`~quadwalk.errors.WorkLimitError` ("route planning took longer than
+N s") once passed. A search of a leg's graph (one Dijkstra call) is not
+interrupted: 0.1 s for 400,000 nodes, up to about 0.4 s at the budget's limit.
 """
 
 from __future__ import annotations
