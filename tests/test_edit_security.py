@@ -404,13 +404,16 @@ def test_the_server_ends_within_2s_of_a_signal_and_leaves_nothing(
                 time.sleep(0.05)
             assert list((tmp_path / "t").glob("quadwalk-edit-*/.*.mp4")), "no partial video"
         else:
+            answered = threading.Event()
 
             def route() -> None:
                 with contextlib.suppress(OSError, http.client.HTTPException):
                     http_request(host, port, "POST", "/api/route", _hard_route(), timeout=60)
+                    answered.set()
 
             threading.Thread(target=route, daemon=True).start()
-            time.sleep(0.3)  # the route is being planned
+            time.sleep(0.3)  # the route is being planned (it takes about a second)
+            assert not answered.is_set(), "the route was done before the signal"
         t0 = time.monotonic()
         proc.send_signal(sig)
         proc.wait(10)
