@@ -574,7 +574,9 @@ class _Grid:
         self.start = np.searchsorted(cell[order], np.arange(self.nx * self.ny + 1))
         # Chessboard distance from each cell to the nearest listing a shape:
         # a segment skips empty space that fast.
-        listed = np.diff(self.start).reshape(self.ny, self.nx) > 0
+        listed = np.diff(self.start).reshape(self.ny, self.nx)
+        self.most = max(1, int(listed.max()))  # shapes in the fullest cell
+        listed = listed > 0
         self.empty = distance_transform_cdt(~listed, metric="chessboard").ravel().astype(np.intp)
 
     def lookup(self, pts: NDArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
@@ -609,8 +611,9 @@ class _Grid:
         if self.n == 0 or len(r) == 0:
             return none, none
         ns = np.maximum(np.ceil(TWO_PI * r / self.h), 4).astype(np.intp)
-        # Cut into chunks of about CHUNK // 8 samples (the candidates are more).
-        ends = np.searchsorted(np.cumsum(ns), np.arange(CHUNK // 8, ns.sum(), CHUNK // 8))
+        # Chunks of samples whose candidates number about CHUNK at most.
+        per = max(64, CHUNK // self.most)
+        ends = np.searchsorted(np.cumsum(ns), np.arange(per, ns.sum(), per))
         out_c, out_s = [none], [none]
         for lo, hi in itertools.pairwise(np.unique(np.r_[0, ends + 1, len(r)])):
             lo, hi = int(lo), min(int(hi), len(r))
@@ -861,21 +864,30 @@ def _directed(scene: _Scene, extra_c: NDArray, extra_r: NDArray, extra_s: NDArra
 
 
 def _tangents(
-    A: NDArray, B: NDArray, C: NDArray, R: NDArray, S: NDArray, e_in: NDArray, e_out: NDArray
+    A: NDArray,
+    B: NDArray,
+    C: NDArray,
+    R: NDArray,
+    S: NDArray,
+    e_in: NDArray,
+    e_out: NDArray,
+    guard: _Guard,
 ) -> tuple[NDArray, NDArray, NDArray]:
     """Directed tangents A -> B in chunks; not ok outside a vertex circle's cone."""
     p_a = np.empty((len(A), 2))
     p_b = np.empty((len(A), 2))
     ok = np.empty(len(A), bool)
-    for i in range(0, len(A), CHUNK):
-        a, b = A[i : i + CHUNK], B[i : i + CHUNK]
+    step = CHUNK // 4  # a tangent takes a few dozen array operations
+    for i in range(0, len(A), step):
+        guard()
+        a, b = A[i : i + step], B[i : i + step]
         pa, pb, _, k = directed_tangents(C[a], R[a], S[a], C[b], R[b], S[b])
         for x, p in ((a, pa), (b, pb)):
             m = (p - C[x]) / R[x][:, None]
             # A zero edge direction (a circle obstacle) leaves the whole circle usable.
             k &= np.einsum("ij,ij->i", m, e_out[x]) <= CONE_TOL
             k &= np.einsum("ij,ij->i", m, e_in[x]) >= -CONE_TOL
-        p_a[i : i + CHUNK], p_b[i : i + CHUNK], ok[i : i + CHUNK] = pa, pb, k
+        p_a[i : i + step], p_b[i : i + step], ok[i : i + step] = pa, pb, k
     return p_a, p_b, ok
 
 
@@ -986,7 +998,7 @@ def _obstacle_graph(scene: _Scene, guard: _Guard) -> _ObstacleGraph:
     guard()
     A, B = _candidate_tangents(scene, guard)
     C, R, S, e_in, e_out = _directed(scene, np.zeros((0, 2)), np.zeros(0), np.zeros(0))
-    p_a, p_b, ok = _tangents(A, B, C, R, S, e_in, e_out)
+    p_a, p_b, ok = _tangents(A, B, C, R, S, e_in, e_out, guard)
     guard()
     ok[ok] = _segments_clear(p_a[ok], p_b[ok], grid, guard)
     # Where disks cut route circles, and which capsules come near them.
@@ -1248,7 +1260,7 @@ def _search(
         B.append(np.full(2 * n, g))
     A_e = np.concatenate(A)
     B_e = np.concatenate(B)
-    pa_e, pb_e, ok_e = _tangents(A_e, B_e, C, R, S, e_in, e_out)
+    pa_e, pb_e, ok_e = _tangents(A_e, B_e, C, R, S, e_in, e_out, guard)
     guard()
     ok_e[ok_e] = _segments_clear(pa_e[ok_e], pb_e[ok_e], grid, guard)
     n_pair = og.n_pair
