@@ -577,6 +577,23 @@ class _Grid:
         listed = np.diff(self.start).reshape(self.ny, self.nx)
         self.most = max(1, int(listed.max()))  # shapes in the fullest cell
         listed = listed > 0
+        # Cells inside a shape (all four corners: the shapes are convex): a
+        # sample there is a hit without testing.
+        inside = np.zeros(self.nx * self.ny, bool)
+        cell_of = cell[order]
+        for i in range(0, len(cell_of), CHUNK // 4):
+            cs, ks = cell_of[i : i + CHUNK // 4], self.objects[i : i + CHUNK // 4]
+            x0 = self.origin[0] + h * (cs % self.nx)
+            y0 = self.origin[1] + h * (cs // self.nx)
+            solid = np.ones(len(cs), bool)
+            for dx, dy in ((0, 0), (h, 0), (0, h), (h, h)):
+                d2 = _point_segment_d2(
+                    x0 + dx, y0 + dy, a[ks, 0], a[ks, 1], self.ue[ks, 0], self.ue[ks, 1],
+                    span[ks],
+                )  # fmt: skip
+                solid &= d2 < r[ks] ** 2 * (1 - 1e-6)
+            inside[cs[solid]] = True
+        self.inside = inside
         self.empty = distance_transform_cdt(~listed, metric="chessboard").ravel().astype(np.intp)
 
     def lookup(self, pts: NDArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
@@ -719,6 +736,9 @@ def _segments_clear(p: NDArray, q: NDArray, grid: _Grid, guard: _Guard) -> NDArr
         )  # fmt: skip
         cells, empty = grid.lookup(pts)
         owner = np.concatenate([act, act])
+        solid = grid.inside[np.maximum(cells, 0)] & (cells >= 0)
+        clear[owner[solid]] = False
+        cells = np.where(solid, -1, cells)
         safe = np.maximum(cells, 0)
         cnt = np.where(cells >= 0, grid.start[safe + 1] - grid.start[safe], 0)
         # Split a round whose pairs would be too many for one step.
