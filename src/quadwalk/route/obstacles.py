@@ -135,13 +135,16 @@ MAX_TANGENTS = 400_000
 MAX_COLLISION_TESTS = 6_000_000
 #: Graph nodes searched, summed over the legs between waypoints, at most.
 MAX_SEARCH_NODES = 2_000_000
-#: Tangent points this far (as a sine) outside a vertex circle's cone still count:
-#: a point so far out lies inside the neighbouring capsule by less than the
-#: contact tolerance, so the collision test, not the cone, decides.
+#: Tangent points up to this far (radians) outside a vertex circle's cone still
+#: pass the cone tests, which must drop only what the collision test would: a
+#: point the contact tolerance lets touch a neighbouring capsule lies at most
+#: 4.5e-5 rad outside.
 CONE_TOL = 1e-4
 #: Elements per chunk of vectorised work: bounds the memory of one step and how
 #: long a cancel waits.
 CHUNK = 1 << 18
+#: Grid cells are this many times the shapes' median radius wide (a segment's
+#: tests per metre go as (2 r + 2 h)^2 / h: fewest near h = r).
 H_FACTOR = 1.0
 
 
@@ -534,7 +537,6 @@ class _Grid:
         lo = np.minimum(a, b).min(axis=0) - r.max()
         hi = np.maximum(a, b).max(axis=0) + r.max()
         extent = float(np.max(hi - lo))
-        # Tests per metre of segment go as (2 r + 2 h)^2 / h: least near h = r.
         h = max(H_FACTOR * float(np.median(r)), extent / 2048, 1e-9)
         disk = np.arange(self.n) < n_disk
         while True:
