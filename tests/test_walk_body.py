@@ -213,7 +213,7 @@ def test_walk_many_equals_separate_walks() -> None:
 def test_walk_many_names_the_failing_dog_and_returns_nothing() -> None:
     dogs = [
         {"graph": example("fig2"), "fps": 20.0},
-        {"graph": line_graph(3.0), "speed": 2.5, "fps": 20.0},
+        {"graph": line_graph(3.0), "speed": 2.5, "gait": "walk", "fps": 20.0},
     ]
     with pytest.raises(ReachError, match=r"^dog 2: speed 2\.5 m/s"):
         walk_many(dogs)
@@ -264,6 +264,9 @@ def test_too_fast_for_the_walk_names_speed_and_fastest_walk() -> None:
     assert 0.8 < v_max < 2.0
     assert check(walk(line_graph(4.0), speed=0.9 * v_max, fps=30.0)).ok
     with pytest.raises(ReachError, match="too fast"):
-        walk(line_graph(4.0), speed=1.1 * v_max, fps=30.0)
+        walk(line_graph(4.0), speed=1.1 * v_max, gait="walk", fps=30.0)
+    # Left to choose (auto), the dog walks off and trots instead.
+    chosen = walk(line_graph(4.0), speed=1.1 * v_max, fps=30.0)
+    assert set(chosen.frame_gait) == {"walk", "trot"} and check(chosen).ok
     # A trot reaches 2 m/s on the same line.
     assert check(walk(line_graph(4.0), speed=2.0, gait="trot", fps=30.0)).ok

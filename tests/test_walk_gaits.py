@@ -143,8 +143,8 @@ def test_a_speed_profile_in_time() -> None:
 
 
 def test_an_acceleration_no_dog_has_is_refused_naming_the_knots() -> None:
-    with pytest.raises(InputError, match=r"from knot 2 \(10 m, 0\.8 m/s\) to knot 3 \(11 m, "
-                                         r"4 m/s\) the dog would speed up at 12.8 m/s²"):  # fmt: skip
+    msg = r"from knot 2 \(10 m, 0\.8 m/s\) to knot 3 \(11 m, 4 m/s\) the dog would speed up at 12.8"
+    with pytest.raises(InputError, match=msg):
         walk(LINE, speed=[(0.0, 0.8), (10.0, 0.8), (11.0, 4.0)])
     with pytest.raises(InputError, match=r"slow down .* at most 5\.89 m/s²"):
         walk(LINE, speed=[(0.0, 3.0), (1.0, 0.5)])
