@@ -17,6 +17,7 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from edit_tools import LOCAL, fig2, local_client, short_open
 from quadwalk.cli import build_parser, example_file, path_segments_json
 from quadwalk.edit.server import (
     DEFAULT_HOST,
@@ -33,24 +34,10 @@ from quadwalk.edit.server import (
 from quadwalk.errors import InputError
 from quadwalk.path import build_path, path_graph_from_dict
 
-#: The test client's base URL: the editor answers only loopback host names.
-LOCAL = "http://127.0.0.1"
-
-
-def fig2() -> dict:
-    return json.loads(example_file("fig2").read_text())
-
-
-def short_open() -> dict:
-    """Two circles 3 m apart: a few seconds of walking."""
-    circles = [{"center": [0, 0], "radius": 1}, {"center": [3, 0], "radius": 1}]
-    return {"circles": circles, "tangents": ["external"]}
-
 
 @pytest.fixture(scope="module")
 def client() -> TestClient:
-    # Server errors come back as responses (never raised) so that a 500 fails an assertion.
-    return TestClient(create_app(), base_url=LOCAL, raise_server_exceptions=False)
+    return local_client()
 
 
 def tight_fig2() -> dict:

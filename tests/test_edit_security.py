@@ -20,27 +20,17 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from quadwalk.cli import example_file
+from edit_tools import LOCAL, fig2, local_client, short_open
 from quadwalk.edit.guard import AccessPolicy, cookie_name, host_name
 from quadwalk.edit.limits import ServerLimits
 from quadwalk.edit.server import EditorServer, create_app
 
-LOCAL = "http://127.0.0.1"
 HUGE = 10**400  # json.dumps writes all 401 digits; Python parses it back as an int
-
-
-def fig2() -> dict:
-    return json.loads(example_file("fig2").read_text())
-
-
-def short_open() -> dict:
-    circles = [{"center": [0, 0], "radius": 1}, {"center": [3, 0], "radius": 1}]
-    return {"circles": circles, "tangents": ["external"]}
 
 
 @pytest.fixture(scope="module")
 def client() -> TestClient:
-    return TestClient(create_app(), base_url=LOCAL, raise_server_exceptions=False)
+    return local_client()
 
 
 def post(c: TestClient, url: str, body: object, **headers: str):
