@@ -15,7 +15,7 @@ import pytest
 import quadwalk.route.obstacles as obstacles_module
 from quadwalk.errors import CancelledError, InputError, WorkLimitError
 from quadwalk.path import Circle, PathGraph, build_path
-from quadwalk.route import Obstacles, obstacles_from_json, route_around_obstacles
+from quadwalk.route import Obstacles, obstacles_from_json, route_around_obstacles, scenes
 from quadwalk.route.obstacles import inflate, points_in_polygon
 
 RADIUS = 0.5
@@ -241,49 +241,9 @@ def test_turns_of_a_graph_chain_back_to_the_graph() -> None:
 # gigabytes. The bounds are generous for a loaded CI machine; the benchmark
 # (benchmarks/bench_route.py) reports the real times.
 
-FIELD_START, FIELD_GOAL = [-21.0, -21.0, 0.0], [21.0, 21.0, 0.5]
-
-
-def _away(c) -> bool:
-    return min(math.dist(c, FIELD_START[:2]), math.dist(c, FIELD_GOAL[:2])) > 3
-
-
-def thin_triangles(seed: int = 0, n: int = 200) -> Obstacles:
-    """``n`` thin triangles (long side 0.5-2 m, 0.05-0.25 m high) over 40 x 40 m."""
-    rng = np.random.default_rng(seed)
-    polys = []
-    while len(polys) < n:
-        c = rng.uniform(-19, 19, 2)
-        if not _away(c):
-            continue
-        L, th = rng.uniform(0.5, 2.0), rng.uniform(0, 2 * np.pi)
-        u = np.array([np.cos(th), np.sin(th)])
-        v = np.array([-u[1], u[0]])
-        apex = c + rng.uniform(-0.8, 0.8) * u * L / 2 + rng.uniform(0.05, 0.25) * v
-        polys.append(np.array([c - u * L / 2, c + u * L / 2, apex]))
-    return Obstacles(polygons=tuple(polys))
-
-
-def star_polygons(seed: int = 0, n: int = 100) -> Obstacles:
-    """``n`` star-shaped (mostly non-convex) polygons of 5-20 vertices, 0.2-1.5 m."""
-    rng = np.random.default_rng(seed)
-    polys = []
-    while len(polys) < n:
-        c = rng.uniform(-19, 19, 2)
-        if not _away(c):
-            continue
-        k = int(rng.integers(5, 21))
-        a = np.sort(rng.uniform(0, 2 * np.pi, k))
-        r = rng.uniform(0.5, 1.5) * rng.uniform(0.4, 1.0, k)
-        polys.append(c + np.c_[r * np.cos(a), r * np.sin(a)])
-    return Obstacles(polygons=tuple(polys))
-
-
-def wiggly_polygon(k: int = 2000) -> Obstacles:
-    """One non-convex polygon of ``k`` vertices, about 8 m across its middle."""
-    a = np.linspace(0, 2 * np.pi, k, endpoint=False)
-    r = 8 + 1.5 * np.sin(7 * a) + 0.3 * np.sin(97 * a)
-    return Obstacles(polygons=(np.c_[r * np.cos(a), r * np.sin(a)],))
+FIELD_START, FIELD_GOAL = list(scenes.START), list(scenes.GOAL)
+thin_triangles, star_polygons = scenes.thin_triangles, scenes.star_polygons
+wiggly_polygon = scenes.wiggly_polygon
 
 
 def polygon_clearance(points, polygons) -> float:
