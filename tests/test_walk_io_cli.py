@@ -367,3 +367,13 @@ def test_routed_paths_walk_without_slide_or_reach_errors(tmp_path, capsys, goal,
     assert np.hypot(*(anim.root_position[-1, :2] - xy)) < 1.0 / 30 + 1e-9
     code, _, _ = run(capsys, "check", out)
     assert code == 0
+
+
+def test_version_and_bare_command_print_help(capsys) -> None:
+    from quadwalk import __version__
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.strip() == f"quadwalk {__version__}"
+    assert main([]) == 0
+    assert "usage: quadwalk" in capsys.readouterr().out

@@ -396,6 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Walk a procedural 3D dog along a path graph: numbered circles on the "
         "ground joined by common internal or external tangents.",
     )
+    from quadwalk import __version__
+
+    p.add_argument("--version", action="version", version=f"quadwalk {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     limits = argparse.ArgumentParser(add_help=False)
     lg = limits.add_argument_group("work budget (refuse bigger jobs before starting them)")
@@ -591,7 +594,11 @@ def _on_sigterm(signum: int, frame: Any) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    if not (sys.argv[1:] if argv is None else list(argv)):  # bare `quadwalk`: its help
+        parser.print_help()
+        return 0
+    args = parser.parse_args(argv)
     previous = None
     if (
         not getattr(args, "own_signals", False)
