@@ -57,6 +57,7 @@ from quadwalk.gait.patterns import G, Gait, froude
 from quadwalk.gait.schedule import (
     FootSchedule,
     Timeline,
+    _along,
     foot_schedule,
     make_timeline,
     speed_profile,
@@ -195,10 +196,10 @@ def _trunk_motion(
     """Root height (bob of the gaits that have one, ballistic flight of those that fly)
     and spine pitch, per frame, shapes (F,), (F,)."""
     level = _level(tl.speed)
-    bob_amp = np.interp(tl.sigma, tl.s_grid, tl.track.bob) * size
-    crouch = np.interp(tl.sigma, tl.s_grid, tl.track.crouch) * size
+    bob_amp = _along(tl.sigma, tl.s_grid, tl.track.bob) * size
+    crouch = _along(tl.sigma, tl.s_grid, tl.track.crouch) * size
     height = bob(tl.phase, 1.0) * bob_amp * level + _flight_height(tl, feet) - crouch
-    flex_amp = np.interp(tl.sigma, tl.s_grid, tl.track.spine_flex) * level
+    flex_amp = _along(tl.sigma, tl.s_grid, tl.track.spine_flex) * level
     flex = spine_flex(feet.leg_phase[:, 2], flex_amp)  # the left hind's own phase
     # Extending the spine raises both girdles about the mid-back; the mid-back dips by
     # as much, so shoulders and hips keep their height while the legs are far out.

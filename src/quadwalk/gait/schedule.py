@@ -194,7 +194,9 @@ def make_timeline(
         raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
     ds = np.diff(s_g)
     t_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (1 / V_g[1:] + 1 / V_g[:-1]))])
-    track = gait_track(gait, _phase_hint(gait, V_g, ds, hip_height), V_g, hip_height)
+    # One gait needs no phase hint (it only sets how far a change between gaits spreads).
+    hint = _phase_hint(gait, V_g, ds, hip_height) if gait == AUTO else s_g
+    track = gait_track(gait, hint, V_g, hip_height)
     inv_lam = track.inv_stride
     p_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv_lam[1:] + inv_lam[:-1]))])
     t_g -= np.interp(first, s_g, t_g)
@@ -206,8 +208,11 @@ def make_timeline(
     body = (0.0, distance) if lead > 0 else (-np.inf, np.inf)
     moving = (sigma > body[0]) & (sigma < body[1]) if lead > 0 else np.ones(F, bool)
     V = np.asarray(speed(np.clip(sigma, first, last)), dtype=float)
-    dominant = track.dominant()
-    nearest = np.clip(np.searchsorted(s_g, sigma), 0, len(s_g) - 1)
+    if len(track.gaits) == 1:
+        gait_index = np.zeros(F, np.intp)
+    else:
+        nearest = np.clip(np.searchsorted(s_g, sigma), 0, len(s_g) - 1)
+        gait_index = track.dominant()[nearest]
     return Timeline(
         fps=float(fps),
         time=time,
@@ -220,11 +225,18 @@ def make_timeline(
         sigma=sigma,
         body_range=body,
         track=track,
-        duty=np.interp(sigma, s_g, track.duty),
-        offsets=np.stack([np.interp(sigma, s_g, track.offsets[:, k]) for k in range(4)], 1),
-        gait_index=dominant[nearest],
+        duty=_along(sigma, s_g, track.duty),
+        offsets=np.stack([_along(sigma, s_g, track.offsets[:, k]) for k in range(4)], 1),
+        gait_index=gait_index,
         hip_height=float(hip_height),
     )
+
+
+def _along(x: NDArray[np.float64], xp: NDArray[np.float64], fp: NDArray[np.float64]) -> NDArray:
+    """``np.interp(x, xp, fp)``, without the search when ``fp`` is one constant (one gait)."""
+    if fp[0] == fp[-1] and np.all(fp == fp[0]):
+        return np.full(len(x), fp[0])
+    return np.interp(x, xp, fp)
 
 
 def _phase_hint(
@@ -385,15 +397,31 @@ def foot_schedule(
     leg_phase = np.empty((F, 4))
     position = np.empty((F, 4, 3))
     footholds, foothold_s, firsts, tds, los = [], [], [], [], []
+    steady = np.all(track.duty == track.duty[0]) and np.all(track.offsets == track.offsets[0])
+    if steady:  # one gait: every step alike, found for all legs at once by a floor
+        off, d = track.offsets[0], float(track.duty[0])
+        psi = phi[:, None] - off
+        step = np.floor(psi).astype(np.intp)
+        u = psi - step
+        contact = u < d
+        w = np.where(contact, 0.0, (u - d) / (1.0 - d))
+        leg_phase = psi
+        first = step.min(axis=0)
     for leg in range(4):
-        ks, td, lo = step_phases(tl.phase_grid, track.offsets[:, leg], track.duty, span)
-        i = np.searchsorted(td, phi, side="right") - 1  # the step under way
-        down = phi < lo[i]
-        gap = td[i + 1] - lo[i]
-        wl = np.where(down, 0.0, (phi - lo[i]) / gap)
-        leg_phase[:, leg] = ks[i] + np.where(
-            down, phi - td[i], (lo[i] - td[i]) + wl * (1.0 - (lo[i] - td[i]))
-        )
+        if steady:
+            ks = np.arange(first[leg], step[:, leg].max() + 2)
+            td = ks + off[leg]
+            lo = td + d
+            i = step[:, leg] - first[leg]
+            down, wl = contact[:, leg], w[:, leg]
+        else:
+            ks, td, lo = step_phases(tl.phase_grid, track.offsets[:, leg], track.duty, span)
+            i = np.searchsorted(td, phi, side="right") - 1  # the step under way
+            down = phi < lo[i]
+            wl = np.where(down, 0.0, (phi - lo[i]) / (td[i + 1] - lo[i]))
+            leg_phase[:, leg] = ks[i] + np.where(
+                down, phi - td[i], (lo[i] - td[i]) + wl * (1.0 - (lo[i] - td[i]))
+            )
         # Each foothold is the leg's nominal footprint at the body position of mid-stance.
         sigma_mid = np.interp(0.5 * (td + lo), tl.phase_grid, tl.s_grid)
         s_mid = np.clip(sigma_mid, *tl.body_range)

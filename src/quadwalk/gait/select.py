@@ -160,6 +160,8 @@ def gait_track(
         gaits = [get_gait(gait)]
         index = np.zeros(len(speed), dtype=np.intp)
     K = len(gaits)
+    if K == 1:
+        return _one_gait_track(gaits[0], fr, speed, hip_height)
     weight = np.zeros((len(speed), K))
     weight[np.arange(len(speed)), index] = 1.0
     if K > 1:
@@ -186,6 +188,24 @@ def gait_track(
         bob=bob,
         crouch=crouch,
         flight=flight,
+    )
+
+
+def _one_gait_track(
+    g: Gait, fr: NDArray[np.float64], speed: NDArray[np.float64], hip_height: float
+) -> GaitTrack:
+    """The track of a single gait (no blend to compute: most walks)."""
+    n = len(speed)
+    return GaitTrack(
+        gaits=(g,),
+        weight=np.ones((n, 1)),
+        duty=g.duty_at(fr),
+        offsets=np.broadcast_to(np.asarray(g.phase_offsets, dtype=float), (n, 4)),
+        inv_stride=1.0 / stride_length(g, speed, hip_height),
+        spine_flex=np.full(n, g.spine_flex),
+        bob=g.bob_at(fr),
+        crouch=g.crouch_at(fr),
+        flight=g.flight_at(fr),
     )
 
 
