@@ -194,9 +194,8 @@ def make_timeline(
         raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
     ds = np.diff(s_g)
     t_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (1 / V_g[1:] + 1 / V_g[:-1]))])
-    # One gait needs no phase hint (it only sets how far a change between gaits spreads).
-    hint = _phase_hint(gait, V_g, ds, hip_height) if gait == AUTO else s_g
-    track = gait_track(gait, hint, V_g, hip_height)
+    # The phase hint only sets how far a change between gaits spreads: made when needed.
+    track = gait_track(gait, lambda: _phase_hint(gait, V_g, ds, hip_height), V_g, hip_height)
     inv_lam = track.inv_stride
     p_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv_lam[1:] + inv_lam[:-1]))])
     t_g -= np.interp(first, s_g, t_g)

@@ -35,6 +35,7 @@ little as possible.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -131,7 +132,7 @@ def _aligned(gaits: list[Gait]) -> list[NDArray[np.float64]]:
 
 def gait_track(
     gait: str | Gait,
-    phase_hint: NDArray[np.float64],
+    phase_hint: NDArray[np.float64] | Callable[[], NDArray[np.float64]],
     speed: NDArray[np.float64],
     hip_height: float,
 ) -> GaitTrack:
@@ -141,10 +142,10 @@ def gait_track(
     ----------
     gait : str or Gait
         A gait, its name, or ``"auto"`` (chosen by speed).
-    phase_hint : array, shape (G,)
+    phase_hint : array, shape (G,), or a function returning one
         An approximate gait phase along the grid, cycles, non-decreasing (it
         sets how far a transition spreads; any stride law close to the real
-        one will do).
+        one will do); a function is called only if the gait changes.
     speed : array, shape (G,)
         Asked speed along the grid, m/s, > 0.
     hip_height : float
@@ -164,8 +165,8 @@ def gait_track(
         return _one_gait_track(gaits[0], fr, speed, hip_height)
     weight = np.zeros((len(speed), K))
     weight[np.arange(len(speed)), index] = 1.0
-    if K > 1:
-        weight = _smooth_in_phase(weight, phase_hint, TRANSITION_CYCLES)
+    hint = phase_hint() if callable(phase_hint) else phase_hint
+    weight = _smooth_in_phase(weight, hint, TRANSITION_CYCLES)
     offs = np.stack(_aligned(gaits))  # (K, 4)
     duty = np.zeros(len(speed))
     inv = np.zeros(len(speed))
