@@ -52,12 +52,13 @@ from quadwalk.body.transforms import (
     quaternions_about_axis as qaxis,
 )
 from quadwalk.budget import UNLIMITED, Budget, resolve
+from quadwalk.constants import G
 from quadwalk.errors import InputError
-from quadwalk.gait.patterns import G, Gait, froude
+from quadwalk.gait.patterns import Gait, froude
 from quadwalk.gait.schedule import (
     FootSchedule,
     Timeline,
-    _along,
+    along,
     foot_schedule,
     make_timeline,
     speed_profile,
@@ -196,10 +197,10 @@ def _trunk_motion(
     """Root height (bob of the gaits that have one, ballistic flight of those that fly)
     and spine pitch, per frame, shapes (F,), (F,)."""
     level = _level(tl.speed)
-    bob_amp = _along(tl.sigma, tl.s_grid, tl.track.bob) * size
-    crouch = _along(tl.sigma, tl.s_grid, tl.track.crouch) * size
+    bob_amp = along(tl.sigma, tl.s_grid, tl.track.bob) * size
+    crouch = along(tl.sigma, tl.s_grid, tl.track.crouch) * size
     height = bob(tl.phase, 1.0) * bob_amp * level + _flight_height(tl, feet) - crouch
-    flex_amp = _along(tl.sigma, tl.s_grid, tl.track.spine_flex) * level
+    flex_amp = along(tl.sigma, tl.s_grid, tl.track.spine_flex) * level
     flex = spine_flex(feet.leg_phase[:, 2], flex_amp)  # the left hind's own phase
     # Extending the spine raises both girdles about the mid-back; the mid-back dips by
     # as much, so shoulders and hips keep their height while the legs are far out.

@@ -17,7 +17,6 @@ import signal
 import sys
 import threading
 from collections.abc import Sequence
-from importlib import resources
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -28,6 +27,7 @@ from quadwalk.errors import InputError
 from quadwalk.gait.patterns import GAITS
 from quadwalk.path import Path, PathGraph, build_path, load_path_graph
 from quadwalk.path.graph import SENSE_NAMES
+from quadwalk.path.io import example_file, path_segments_json  # noqa: F401  (also the CLI's)
 from quadwalk.util import atomic_write, check_output_file
 
 
@@ -38,36 +38,6 @@ def read_path_file(file: FilePath) -> tuple[PathGraph, Path]:
         return graph, build_path(graph)
     except InputError as e:
         raise InputError(f"{file}: {e}") from None
-
-
-def example_file(name: str) -> FilePath:
-    """Path of a bundled example graph, e.g. ``example_file("fig2")``."""
-    return FilePath(str(resources.files("quadwalk") / "examples" / f"{name}.json"))
-
-
-def path_segments_json(path: Path) -> list[dict[str, Any]]:
-    """The ``segments`` list of ``quadwalk path --json``."""
-    out = []
-    for j, label in enumerate(path.labels):
-        seg: dict[str, Any] = {
-            "label": label,
-            "kind": "arc" if path.is_arc[j] else "line",
-            "start": path.start[j].tolist(),
-            "end": path.end[j].tolist(),
-            "length": float(path.length[j]),
-            "start_heading": float(path.heading0[j]),
-            "end_heading": float(path.heading1[j]),
-        }
-        if path.is_arc[j]:
-            sense = int(np.sign(path.curvature[j]))
-            seg |= {
-                "center": path.center[j].tolist(),
-                "radius": float(path.radius[j]),
-                "sense": SENSE_NAMES[sense],
-                "sweep": float(path.sweep[j]),
-            }
-        out.append(seg)
-    return out
 
 
 def path_summary(graph: PathGraph, path: Path) -> str:
@@ -138,9 +108,9 @@ def write_samples(path: Path, out: FilePath, step: float) -> int:
 
 
 def plot_path_file(graph: PathGraph, path: Path, out: FilePath) -> None:
-    from quadwalk.render.plots import _new_figure, plot_path_graph, save_figure
+    from quadwalk.render.plots import new_figure, plot_path_graph, save_figure
 
-    fig, ax = _new_figure()
+    fig, ax = new_figure()
     plot_path_graph(graph, path, ax)
     save_figure(fig, out)
 

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import oaconvolve
 
-from quadwalk.gait.patterns import G
+from quadwalk.constants import G
 
 #: Time over which the lean ramps in and out at a tangent point, seconds.
 LEAN_RAMP_TIME = 0.5

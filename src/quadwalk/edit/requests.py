@@ -114,9 +114,8 @@ def _path(doc: Any):  # -> (PathGraph, Path)
 
 def path_info(doc: Any) -> dict[str, Any]:
     """The answer of ``POST /api/path`` for a graph document (see :class:`PathInfo`)."""
-    from quadwalk.cli import path_segments_json
-    from quadwalk.path.graph import SENSE_NAMES
-    from quadwalk.render.plots import candidate_tangents
+    from quadwalk.path.graph import SENSE_NAMES, candidate_tangents
+    from quadwalk.path.io import path_segments_json
 
     graph, path = _path(doc)
     return {

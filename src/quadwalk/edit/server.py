@@ -102,7 +102,7 @@ log = logging.getLogger("quadwalk.edit")
 
 
 def _example_doc(name: str) -> dict[str, Any]:
-    from quadwalk.cli import example_file
+    from quadwalk.path.io import example_file
 
     if name not in EXAMPLES:
         raise LookupError(f"no example named {name!r} (examples: {', '.join(EXAMPLES)})")

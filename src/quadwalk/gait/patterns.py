@@ -50,9 +50,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from quadwalk.constants import G
 from quadwalk.errors import InputError
-
-G = 9.81  #: gravitational acceleration, m/s^2
 
 
 @dataclass(frozen=True)

@@ -224,14 +224,14 @@ def make_timeline(
         sigma=sigma,
         body_range=body,
         track=track,
-        duty=_along(sigma, s_g, track.duty),
-        offsets=np.stack([_along(sigma, s_g, track.offsets[:, k]) for k in range(4)], 1),
+        duty=along(sigma, s_g, track.duty),
+        offsets=np.stack([along(sigma, s_g, track.offsets[:, k]) for k in range(4)], 1),
         gait_index=gait_index,
         hip_height=float(hip_height),
     )
 
 
-def _along(x: NDArray[np.float64], xp: NDArray[np.float64], fp: NDArray[np.float64]) -> NDArray:
+def along(x: NDArray[np.float64], xp: NDArray[np.float64], fp: NDArray[np.float64]) -> NDArray:
     """``np.interp(x, xp, fp)``, without the search when ``fp`` is one constant (one gait)."""
     if fp[0] == fp[-1] and np.all(fp == fp[0]):
         return np.full(len(x), fp[0])

@@ -33,8 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from quadwalk.constants import G
 from quadwalk.errors import InputError
-from quadwalk.gait.patterns import G
 
 #: Largest forward acceleration and braking of a dog, m/s^2 (0.6 g; Williams et al. 2009).
 MAX_ACCELERATION = 0.6 * G

@@ -324,3 +324,23 @@ def build_path(graph: PathGraph) -> Path:
         circle=np.array(circle),
         closed=graph.closed,
     )
+
+
+def candidate_tangents(graph: PathGraph) -> np.ndarray:
+    """All four common tangents of every neighbouring pair, shape (K, 2, 2).
+
+    Each row is a segment ``[[x0, y0], [x1, y1]]``; pairs where a tangent does
+    not exist contribute nothing.
+    """
+    n = len(graph.circles)
+    m = n if graph.closed else n - 1
+    ia = np.arange(m)
+    ib = (ia + 1) % n
+    C, R = graph.centers, graph.radii
+    segs = []
+    for sa, sb in ((1, 1), (-1, -1), (1, -1), (-1, 1)):
+        p_a, p_b, _, ok = directed_tangents(
+            C[ia], R[ia], np.full(m, sa), C[ib], R[ib], np.full(m, sb)
+        )
+        segs.append(np.stack([p_a[ok], p_b[ok]], axis=1))
+    return np.concatenate(segs, axis=0)

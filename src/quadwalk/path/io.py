@@ -18,11 +18,15 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
+from importlib import resources
 from pathlib import Path as FilePath
 from typing import Any
 
+import numpy as np
+
 from quadwalk.errors import InputError
 from quadwalk.path.graph import CCW, CW, SENSE_NAMES, Circle, PathGraph, senses_from_tangents
+from quadwalk.path.segments import Path
 from quadwalk.util import atomic_write, parse_json, read_text
 
 _KEYS = {"circles", "tangents", "closed", "first_sense", "start_angle", "end_angle", "name"}
@@ -175,3 +179,33 @@ def save_path_graph(graph: PathGraph, file: str | FilePath) -> None:
     with atomic_write(file, "w") as f:
         json.dump(path_graph_to_dict(graph), f, indent=2)
         f.write("\n")
+
+
+def example_file(name: str) -> FilePath:
+    """Path of a bundled example graph, e.g. ``example_file("fig2")``."""
+    return FilePath(str(resources.files("quadwalk") / "examples" / f"{name}.json"))
+
+
+def path_segments_json(path: Path) -> list[dict[str, Any]]:
+    """The ``segments`` list of ``quadwalk path --json``."""
+    out = []
+    for j, label in enumerate(path.labels):
+        seg: dict[str, Any] = {
+            "label": label,
+            "kind": "arc" if path.is_arc[j] else "line",
+            "start": path.start[j].tolist(),
+            "end": path.end[j].tolist(),
+            "length": float(path.length[j]),
+            "start_heading": float(path.heading0[j]),
+            "end_heading": float(path.heading1[j]),
+        }
+        if path.is_arc[j]:
+            sense = int(np.sign(path.curvature[j]))
+            seg |= {
+                "center": path.center[j].tolist(),
+                "radius": float(path.radius[j]),
+                "sense": SENSE_NAMES[sense],
+                "sweep": float(path.sweep[j]),
+            }
+        out.append(seg)
+    return out

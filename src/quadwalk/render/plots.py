@@ -13,9 +13,9 @@ from numpy.typing import NDArray
 
 from quadwalk.animation import Animation
 from quadwalk.body.skeleton import LEGS
+from quadwalk.constants import G
 from quadwalk.errors import InputError
-from quadwalk.path.geometry import directed_tangents
-from quadwalk.path.graph import PathGraph
+from quadwalk.path.graph import PathGraph, candidate_tangents
 from quadwalk.path.segments import Path
 from quadwalk.util import atomic_path
 
@@ -28,7 +28,7 @@ FAINT = "#b8bcc4"
 FIGURE_FORMATS = (".png", ".svg", ".pdf")
 
 
-def _new_figure(size: tuple[float, float] = (9.0, 7.0)) -> tuple[Figure, Axes]:
+def new_figure(size: tuple[float, float] = (9.0, 7.0)) -> tuple[Figure, Axes]:
     # The Agg canvas directly: no pyplot state machine, no display needed.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -36,26 +36,6 @@ def _new_figure(size: tuple[float, float] = (9.0, 7.0)) -> tuple[Figure, Axes]:
     fig = Figure(figsize=size, dpi=110)
     FigureCanvasAgg(fig)
     return fig, fig.add_subplot()
-
-
-def candidate_tangents(graph: PathGraph) -> np.ndarray:
-    """All four common tangents of every neighbouring pair, shape (K, 2, 2).
-
-    Each row is a segment ``[[x0, y0], [x1, y1]]``; pairs where a tangent does
-    not exist contribute nothing.
-    """
-    n = len(graph.circles)
-    m = n if graph.closed else n - 1
-    ia = np.arange(m)
-    ib = (ia + 1) % n
-    C, R = graph.centers, graph.radii
-    segs = []
-    for sa, sb in ((1, 1), (-1, -1), (1, -1), (-1, 1)):
-        p_a, p_b, _, ok = directed_tangents(
-            C[ia], R[ia], np.full(m, sa), C[ib], R[ib], np.full(m, sb)
-        )
-        segs.append(np.stack([p_a[ok], p_b[ok]], axis=1))
-    return np.concatenate(segs, axis=0)
 
 
 def plot_path_graph(
@@ -69,7 +49,7 @@ def plot_path_graph(
     direction of travel.
     """
     if ax is None:
-        _, ax = _new_figure()
+        _, ax = new_figure()
     theta = np.linspace(0.0, 2 * np.pi, 361)
     span = np.ptp(
         np.concatenate(
@@ -167,7 +147,6 @@ def save_figure(fig: Figure, out: str | FilePath) -> None:
 #: Leg colours: left warm, right cool; fore legs darker than hind legs.
 LEG_COLORS = {"LF": "#c0392b", "RF": "#1f5fa8", "LH": "#f39c12", "RH": "#31b5c9"}
 PLOT_KINDS = ("path", "footprints", "gait", "speed", "lean", "stride", "stick")
-G = 9.81
 
 
 def footholds(anim: Animation) -> list[tuple[NDArray[np.float64], NDArray[np.intp]]]:
@@ -221,7 +200,7 @@ def plot_path_with_footprints(anim: Animation, ax: Axes | None = None) -> Axes:
     """The walked path graph as in the paper's Fig. 3 with every stance foothold,
     coloured by leg."""
     if ax is None:
-        _, ax = _new_figure((10.0, 7.5))
+        _, ax = new_figure((10.0, 7.5))
     scene = _anim_path(anim)
     if scene is not None:
         plot_path_graph(*scene, ax)
@@ -237,7 +216,7 @@ def plot_footprints(anim: Animation, ax: Axes | None = None, *, window: float = 
     """Footprints close up around the tightest arc the dog walked: inner legs
     step short, outer legs long (paper Fig. 1). ``window`` is the side, m."""
     if ax is None:
-        _, ax = _new_figure((8.0, 8.0))
+        _, ax = new_figure((8.0, 8.0))
     k = int(np.argmax(np.abs(anim.curvature)))
     centre = anim.root_position[k, :2]
     scene = _anim_path(anim)
@@ -306,7 +285,7 @@ def plot_gait(anim: Animation, ax: Axes | None = None, *, cycles: float | None =
     changes = len(set(anim.gait_index.tolist())) > 1
     cycles = cycles if cycles is not None else (7.0 if changes else 4.0)
     if ax is None:
-        _, ax = _new_figure((10.0, 3.6))
+        _, ax = new_figure((10.0, 3.6))
     sl = _gait_window(anim, cycles)
     tt = anim.time[sl]
     dt = 1.0 / anim.fps
@@ -357,7 +336,7 @@ def plot_speed(anim: Animation, ax: Axes | None = None) -> Axes:
     from quadwalk.walkspec import HIP_HEIGHT
 
     if ax is None:
-        _, ax = _new_figure((11.0, 4.2))
+        _, ax = new_figure((11.0, 4.2))
     st = strides(anim.contact, anim.time, anim.speed)
     ax.plot(anim.s, anim.speed, color="#222222", lw=1.2, label="body speed", zorder=3)
     for name in dict.fromkeys(st.gait):
@@ -388,7 +367,7 @@ def plot_speed(anim: Animation, ax: Axes | None = None) -> Axes:
 def plot_lean(anim: Animation, axes: tuple[Axes, Axes] | None = None) -> tuple[Axes, Axes]:
     """Lean angle and curvature along ``s``, with eq. 5, atan(V² κ / g), overlaid."""
     if axes is None:
-        fig, _ = _new_figure((11.0, 6.0))
+        fig, _ = new_figure((11.0, 6.0))
         fig.clear()
         top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
     else:
@@ -443,7 +422,7 @@ def stride_lengths(anim: Animation) -> dict[str, tuple[NDArray[np.float64], NDAr
 def plot_stride(anim: Animation, ax: Axes | None = None) -> Axes:
     """Mean stride length per leg on each path segment (grouped bars)."""
     if ax is None:
-        _, ax = _new_figure((12.0, 4.8))
+        _, ax = new_figure((12.0, 4.8))
     labels = anim.segment_labels
     M = len(labels)
     strides = stride_lengths(anim)

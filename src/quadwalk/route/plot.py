@@ -22,10 +22,10 @@ WAYPOINT_COLOR = "#b3261e"
 def plot_route(plan: RoutePlan, obstacles: Obstacles | None = None, ax: Axes | None = None) -> Axes:
     """Draw a route: the path graph (Fig. 3 style), obstacles filled grey with
     their inflated clearance circles dashed, and waypoints as red crosses."""
-    from quadwalk.render.plots import _new_figure, plot_path_graph
+    from quadwalk.render.plots import new_figure, plot_path_graph
 
     if ax is None:
-        _, ax = _new_figure()
+        _, ax = new_figure()
     path = build_path(plan.graph)
     theta = np.linspace(0.0, 2 * np.pi, 181)
     ring = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
@@ -107,8 +107,8 @@ def inflated_outline(P: np.ndarray, margin: float, step: float = 0.1) -> np.ndar
 
 def save_route_plot(plan: RoutePlan, out: str | FilePath, obstacles: Obstacles | None) -> None:
     """Draw :func:`plot_route` into a new figure and save it atomically."""
-    from quadwalk.render.plots import _new_figure, save_figure
+    from quadwalk.render.plots import new_figure, save_figure
 
-    fig, ax = _new_figure()
+    fig, ax = new_figure()
     plot_route(plan, obstacles, ax)
     save_figure(fig, out)
