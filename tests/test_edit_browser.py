@@ -27,6 +27,9 @@ from quadwalk.edit.server import make_server
 from quadwalk.path import build_path, load_path_graph, path_graph_from_dict
 from quadwalk.route.obstacles import inflate, obstacles_from_json, points_in_polygon
 
+#: Needs Chromium: ``pytest -m 'not browser'`` leaves these out where it is missing.
+pytestmark = pytest.mark.browser
+
 SIZE = (1400, 820)
 #: The screenshot is kept here for a human to look at.
 SHOT = FilePath(

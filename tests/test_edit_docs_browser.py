@@ -9,9 +9,14 @@ import os
 import tempfile
 from pathlib import Path as FilePath
 
+import pytest
+
 from browser_tools import CHROMIUM, CHROMIUM_ARGS
 from quadwalk.edit.guard import new_token
 from quadwalk.edit.server import make_server
+
+#: Needs Chromium: ``pytest -m 'not browser'`` leaves these out where it is missing.
+pytestmark = pytest.mark.browser
 
 TOKEN = new_token()
 

@@ -16,9 +16,14 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
+import pytest
+
 from browser_tools import CHROMIUM, CHROMIUM_ARGS
 from quadwalk.cli import example_file
 from quadwalk.edit.server import make_server
+
+#: Needs Chromium: ``pytest -m 'not browser'`` leaves these out where it is missing.
+pytestmark = pytest.mark.browser
 
 ATTACK = """<!doctype html><meta charset="utf-8"><title>attacker</title><script>
 window.results = {};

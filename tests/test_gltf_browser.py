@@ -18,6 +18,9 @@ from quadwalk.export.gltf import export_gltf
 from quadwalk.export.mesh import COLORS
 from quadwalk.path import parse_path_graph
 
+#: Needs Chromium: ``pytest -m 'not browser'`` leaves these out where it is missing.
+pytestmark = pytest.mark.browser
+
 
 @pytest.fixture(scope="module")
 def shot(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, np.ndarray]:

@@ -40,6 +40,9 @@ from quadwalk.export.gltf import export_gltf, to_gltf_vectors
 from quadwalk.path import load_path_graph
 from quadwalk.render.gl import FrameCamera, Renderer
 
+#: Needs Chromium: ``pytest -m 'not browser'`` leaves these out where it is missing.
+pytestmark = pytest.mark.browser
+
 ROOT = FilePath(__file__).resolve().parents[1]
 FIGURE8 = ROOT / "examples" / "figure8.json"
 FPS = 10.0

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from ompl import base as ob
 
 from quadwalk.errors import InputError
 from quadwalk.path import build_path
@@ -24,6 +23,8 @@ def random_pairs(n: int, seed: int, spread: float = 6.0) -> tuple[np.ndarray, np
 
 
 def ompl_lengths(a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
+    from ompl import base as ob  # the reference implementation (pytest -m 'not ompl' without it)
+
     space = ob.DubinsStateSpace(radius)
     s0, s1 = space.allocState(), space.allocState()
     out = np.empty(len(a))
@@ -34,6 +35,7 @@ def ompl_lengths(a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
     return out
 
 
+@pytest.mark.ompl
 @pytest.mark.parametrize(
     ("radius", "spread", "seed"), [(1.0, 6.0, 0), (0.4, 2.0, 1), (2.5, 3.0, 2)]
 )
