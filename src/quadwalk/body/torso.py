@@ -1,6 +1,8 @@
-"""Torso motion: lean into turns, vertical bob and flight, spine, neck, head and tail.
+"""Torso motion laws: lean into turns, vertical bob, ballistic flight, spine flexion.
 
-Pure array functions; the caller samples the path and hands in arrays.
+Pure array functions; the caller samples the path and hands in arrays. (Where
+the spine, neck, head and tail point along the path is sampled in
+:mod:`quadwalk.animate`, which has the path; the laws of their motion are here.)
 
 Lean (paper eq. 5): a body turning with curvature kappa at speed V leans
 inward by ``phi = atan(V^2 kappa / g)``. Curvature jumps at tangent points,

@@ -1,8 +1,9 @@
 """Rotations on whole arrays: quaternions (x, y, z, w) and 3x3 matrices.
 
-Conventions follow pytransform3d and scipy: quaternions are scalar-last
-``(x, y, z, w)``, rotation matrices act on column vectors (``v' = R v``), and
-batch axes lead (``R : array, shape (..., 3, 3)``).
+Conventions follow scipy's ``Rotation`` (and glTF): quaternions are scalar-last
+``(x, y, z, w)`` — pytransform3d, whose array-oriented style this module
+follows otherwise, is scalar-first ``(w, x, y, z)`` — rotation matrices act on
+column vectors (``v' = R v``), and batch axes lead (``R : array, shape (..., 3, 3)``).
 """
 
 from __future__ import annotations
