@@ -5,7 +5,8 @@ A directed circle has centre ``c`` (metres), radius ``r > 0`` and travel sense
 circle a to circle b is the line a point travelling along a in its sense can
 leave by and join b in b's sense (the paper's common internal and external
 tangents; §1 of the project's design notes, ``shared/DESIGN.md``, outside this
-repository). With ``d = c_b - c_a``, ``D = |d|``, ``k = sigma_b r_b - sigma_a r_a`` and ``perp(x, y) = (-y, x)``::
+repository). With ``d = c_b - c_a``, ``D = |d|``, ``k = sigma_b r_b - sigma_a r_a``
+and ``perp(x, y) = (-y, x)``::
 
     lambda = sqrt(D^2 - k^2)
     u      = (lambda d - k perp(d)) / D^2

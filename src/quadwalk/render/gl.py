@@ -2,8 +2,9 @@
 
 The scene: the skinned dog (linear-blend skinned on the CPU, four joint
 matrices per vertex: faster than a skinning shader on llvmpipe), a ground
-plane with a faint 1 m grid, the path drawn on it as the paper's thick line and its circles faint, a soft ground
-shadow from a sun shadow map (percentage-closer filtered) and 4x MSAA. It runs
+plane with a faint 1 m grid, the path drawn on it as the paper's thick line
+and its circles faint, a soft ground shadow from a sun shadow map
+(percentage-closer filtered) and 4x MSAA. It runs
 on Mesa's software rasteriser (llvmpipe), so it needs no GPU and no display.
 
 World frame as everywhere in quadwalk: x-y ground, z up, metres. A frame is an
