@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from edit_tools import LOCAL, fig2, local_client, short_open
 from quadwalk.edit.guard import AccessPolicy, cookie_name, host_name
 from quadwalk.edit.limits import ServerLimits
-from quadwalk.edit.server import EditorServer, create_app
+from quadwalk.edit.server import EditorServer, create_app, shutdown_app
 
 HUGE = 10**400  # json.dumps writes all 401 digits; Python parses it back as an int
 
@@ -280,20 +280,23 @@ def _mutations() -> st.SearchStrategy:
     return one()
 
 
+@pytest.fixture(scope="module")
+def fuzz_client():
+    """An app whose queue takes every valid render the fuzz sends; stopped afterwards so
+    that no queued render runs on behind the rest of the suite."""
+    c = local_client(limits=ServerLimits(max_queued_renders=1000))
+    yield c
+    shutdown_app(c.app)
+
+
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(_mutations())
-def test_fuzzed_bodies_never_get_a_5xx(case: tuple[str, object]) -> None:
+@given(case=_mutations())
+def test_fuzzed_bodies_never_get_a_5xx(fuzz_client: TestClient, case: tuple[str, object]) -> None:
     url, doc = case
-    r = post(FUZZ_CLIENT, url, doc)
+    r = post(fuzz_client, url, doc)
     assert r.status_code < 500, (url, doc, r.status_code, r.text[:300])
     if r.status_code >= 400:
         assert r.json()["error"], r.text
-
-
-FUZZ_CLIENT = TestClient(
-    create_app(limits=ServerLimits(max_queued_renders=1000)), base_url=LOCAL,
-    raise_server_exceptions=False,
-)  # fmt: skip
 
 
 def test_a_bug_is_a_json_500_and_the_connection_stays_usable() -> None:
