@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from quadwalk.animation import load_animation, save_animation
 from quadwalk.cli import main
 from quadwalk.errors import InputError
 from quadwalk.metrics import check, foot_slide
-from quadwalk.path import CCW, PathGraph, save_path_graph
+from quadwalk.path import CCW, PathGraph, path_graph_from_dict, save_path_graph
 from walk_tools import EXAMPLES, example
 
 
@@ -377,3 +378,28 @@ def test_version_and_bare_command_print_help(capsys) -> None:
     assert e.value.code == 0 and capsys.readouterr().out.strip() == f"quadwalk {__version__}"
     assert main([]) == 0
     assert "usage: quadwalk" in capsys.readouterr().out
+
+
+def test_negative_coordinates_and_knots_work_as_typed(tmp_path, capsys) -> None:
+    # argparse alone takes "-2.5,-3,45" for an option of its own
+    out = tmp_path / "r.json"
+    code = main(["route", "--start", "-2.5,-3,45", "--goal", "-7,-1.5,-90", "--min-radius", "1",
+                 "-o", str(out)])  # fmt: skip
+    assert code == 0 and out.exists()
+    code = main(["walk", str(EXAMPLES / "open.json"), "-o", str(tmp_path / "w.npz"),
+                 "--speed", "-1"])  # fmt: skip
+    assert code == 2 and "speed must be a positive number" in capsys.readouterr().err
+
+
+def test_check_of_a_trot_has_no_walk_rows_and_no_nan(fig2_anim) -> None:
+    trot = walk(example("fig2"), speed=1.6, gait="trot", fps=30.0)
+    table = check(trot).table()
+    assert "walk" not in table and "nan" not in table, table
+    assert "never three feet down" in table
+    assert "walk needs >= 2" in check(fig2_anim).table()
+
+
+def test_the_readme_format_example_is_a_valid_graph() -> None:
+    text = (EXAMPLES.parent / "README.md").read_text()
+    doc = re.search(r"### File format \(JSON\)\s*```json\n(.*?)```", text, re.S)[1]
+    path_graph_from_dict(json.loads(doc))  # refused before: one internal tangent, closed

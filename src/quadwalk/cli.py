@@ -13,6 +13,7 @@ import argparse
 import csv
 import json
 import os
+import re
 import signal
 import sys
 import threading
@@ -563,12 +564,27 @@ def _on_sigterm(signum: int, frame: Any) -> None:
     raise Terminated
 
 
+def negative_values_attached(argv: Sequence[str]) -> list[str]:
+    """``--start -2.5,-3,45`` as ``--start=-2.5,-3,45``: argparse takes a value that starts
+    with a minus sign and is not a plain number for an option of its own, so negative
+    coordinates and knots are attached to the option before them."""
+    out: list[str] = []
+    for tok in argv:
+        value = re.match(r"^-(\d|\.\d)", tok) is not None
+        if value and out and out[-1].startswith("--") and "=" not in out[-1]:
+            out[-1] = f"{out[-1]}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    if not (sys.argv[1:] if argv is None else list(argv)):  # bare `quadwalk`: its help
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv:  # bare `quadwalk`: its help
         parser.print_help()
         return 0
-    args = parser.parse_args(argv)
+    args = parser.parse_args(negative_values_attached(argv))
     previous = None
     if (
         not getattr(args, "own_signals", False)

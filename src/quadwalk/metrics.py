@@ -401,16 +401,16 @@ def check(anim: Animation) -> Report:
     m.append(Metric("largest lean", float(np.degrees(np.abs(anim.lean).max())), "deg"))
     m.extend(gait_metrics(anim))
     n, margin = stability(anim)
+    walking = _walking_frames(anim)
     m.append(
         Metric(
             "fewest feet down",
             float(n.min()),
             "feet",
             None,
-            f"mean {n.mean():.2f}; walk needs >= 2",
+            f"mean {n.mean():.2f}" + ("; walk needs >= 2" if walking.any() else ""),
         )
     )
-    walking = _walking_frames(anim)
     if walking.any():
         short = max(0, 2 - int(n[walking].min()))
         m.append(
@@ -420,15 +420,21 @@ def check(anim: Animation) -> Report:
             )
         )  # fmt: skip
     stable = margin[n >= 3]
-    m.append(
-        Metric(
-            "static stability margin",
-            float(stable.min()) if stable.size else np.nan,
-            "m",
-            None,
-            f"statically stable {np.mean(margin > 0):.0%} of frames",
+    if stable.size:
+        m.append(
+            Metric(
+                "static stability margin",
+                float(stable.min()),
+                "m",
+                None,
+                f"statically stable {np.mean(margin > 0):.0%} of frames",
+            )
         )
-    )
+    else:  # a trot, a pace, a gallop: never three feet down, stable only dynamically
+        m.append(
+            Metric("static stability margin", 0.0, "m", None,
+                   "never three feet down: not statically stable (a dynamic gait)")
+        )  # fmt: skip
     excess = limit_violations(joint_angles(anim))
     where = max(excess, key=excess.__getitem__)
     worst = excess[where]
