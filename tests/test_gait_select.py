@@ -59,11 +59,6 @@ def phase_of(s: np.ndarray, inv_stride: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(steps)])
 
 
-def hint(speed: np.ndarray, s: np.ndarray) -> np.ndarray:
-    inv = 1.0 / stride_length(GAITS["trot"], speed, H)
-    return np.concatenate([[0.0], np.cumsum(np.diff(s) * 0.5 * (inv[1:] + inv[:-1]))])
-
-
 def accelerating(v0: float, v1: float, n: int = 20000) -> tuple[np.ndarray, np.ndarray]:
     s = np.linspace(0.0, 200.0, n)
     return s, v0 + (v1 - v0) * np.clip((s - 20.0) / 160.0, 0, 1)
@@ -71,7 +66,7 @@ def accelerating(v0: float, v1: float, n: int = 20000) -> tuple[np.ndarray, np.n
 
 def test_one_gait_is_a_constant_track() -> None:
     s, V = accelerating(1.0, 1.0, 500)
-    tr = gait_track("walk", hint(V, s), V, H)
+    tr = gait_track("walk", s, V, H)
     assert tr.names == ("walk",) and np.all(tr.weight == 1.0)
     assert np.allclose(tr.duty, 0.70) and np.allclose(tr.offsets, GAITS["walk"].phase_offsets)
     assert np.allclose(tr.inv_stride, 1 / stride_length(GAITS["walk"], V, H))
@@ -79,7 +74,7 @@ def test_one_gait_is_a_constant_track() -> None:
 
 def test_auto_track_through_every_gait_is_phase_continuous() -> None:
     s, V = accelerating(0.6, v_at(6.0))
-    tr = gait_track("auto", hint(V, s), V, H)
+    tr = gait_track("auto", s, V, H)
     assert tr.names == AUTO_GAITS
     assert np.allclose(tr.weight.sum(axis=1), 1.0)
     phase = phase_of(s, tr.inv_stride)
@@ -134,6 +129,6 @@ def test_a_gallop_asked_too_slow_names_its_range() -> None:
 def test_any_speed_profile_gives_increasing_leg_phases(knots: list[float]) -> None:
     s = np.linspace(0.0, 30.0 * len(knots), 6000)
     V = np.interp(s, np.linspace(0.0, s[-1], len(knots)), knots)
-    tr = gait_track("auto", hint(V, s), V, H)
+    tr = gait_track("auto", s, V, H)
     phase = phase_of(s, tr.inv_stride)
     assert np.all(np.diff(phase[:, None] - tr.offsets, axis=0) > 0)

@@ -32,8 +32,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from quadwalk.errors import InputError
-from quadwalk.gait.patterns import AUTO, Gait, get_gait, stride_length
-from quadwalk.gait.select import GaitTrack, auto_index, gait_track
+from quadwalk.gait.patterns import Gait
+from quadwalk.gait.select import GaitTrack, gait_track
 from quadwalk.path.segments import Path
 
 _GRID_STEP = 0.01  # metres between samples of t(s), phi(s) and the lean
@@ -121,9 +121,10 @@ class Timeline:
         Where the body may be; infinite for closed paths.
     track : GaitTrack
         The gait along the grid (one gait, or ``auto``'s blend of several).
-    duty, offsets, gait_index : array, shape (F,), (F, 4), (F,)
-        Per frame: duty factor, phase offsets (cycles), and the index into
-        ``track.gaits`` of the dominant gait.
+    duty, gait_index : array, shape (F,), (F,)
+        Per frame: the duty factor, and the index into ``track.gaits`` of the
+        dominant gait (the offsets each leg keeps are the foot schedule's:
+        ``FootSchedule.leg_phase``).
     hip_height : float
         The dog's hip height, metres (for Froude numbers).
     """
@@ -140,7 +141,6 @@ class Timeline:
     body_range: tuple[float, float] = (-np.inf, np.inf)
     track: GaitTrack | None = None
     duty: NDArray[np.float64] | None = None
-    offsets: NDArray[np.float64] | None = None
     gait_index: NDArray[np.intp] | None = None
     hip_height: float = 0.37
 
@@ -194,8 +194,7 @@ def make_timeline(
         raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
     ds = np.diff(s_g)
     t_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (1 / V_g[1:] + 1 / V_g[:-1]))])
-    # The phase hint only sets how far a change between gaits spreads: made when needed.
-    track = gait_track(gait, lambda: _phase_hint(gait, V_g, ds, hip_height), V_g, hip_height)
+    track = gait_track(gait, s_g, V_g, hip_height)
     inv_lam = track.inv_stride
     p_g = np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv_lam[1:] + inv_lam[:-1]))])
     t_g -= np.interp(first, s_g, t_g)
@@ -225,7 +224,6 @@ def make_timeline(
         body_range=body,
         track=track,
         duty=along(sigma, s_g, track.duty),
-        offsets=np.stack([along(sigma, s_g, track.offsets[:, k]) for k in range(4)], 1),
         gait_index=gait_index,
         hip_height=float(hip_height),
     )
@@ -236,26 +234,6 @@ def along(x: NDArray[np.float64], xp: NDArray[np.float64], fp: NDArray[np.float6
     if fp[0] == fp[-1] and np.all(fp == fp[0]):
         return np.full(len(x), fp[0])
     return np.interp(x, xp, fp)
-
-
-def _phase_hint(
-    gait: Gait | str, V_g: NDArray[np.float64], ds: NDArray[np.float64], hip_height: float
-) -> NDArray[np.float64]:
-    """Gait phase along the grid from the unblended gait of each sample (for how far a
-    transition spreads)."""
-    if gait == AUTO:
-        from quadwalk.gait.patterns import GAITS, froude
-        from quadwalk.gait.select import AUTO_GAITS
-
-        idx = auto_index(froude(V_g, hip_height))
-        lam = np.empty_like(V_g)
-        for i, name in enumerate(AUTO_GAITS):
-            m = idx == i
-            lam[m] = stride_length(GAITS[name], V_g[m], hip_height)
-    else:
-        lam = stride_length(get_gait(gait), V_g, hip_height)
-    inv = 1.0 / lam
-    return np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv[1:] + inv[:-1]))])
 
 
 def leg_footprints(path: Path, s: ArrayLike, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
@@ -422,8 +400,7 @@ def foot_schedule(
                 down, phi - td[i], (lo[i] - td[i]) + wl * (1.0 - (lo[i] - td[i]))
             )
         # Each foothold is the leg's nominal footprint at the body position of mid-stance.
-        sigma_mid = np.interp(0.5 * (td + lo), tl.phase_grid, tl.s_grid)
-        s_mid = np.clip(sigma_mid, *tl.body_range)
+        s_mid = tl.s_at_phase(0.5 * (td + lo))
         fh = leg_footprints(path, s_mid, footprint_x[leg], footprint_y[leg])
         a, b = fh[i], fh[i + 1]
         # Where the body stands (a standing start or stop) consecutive

@@ -35,7 +35,6 @@ little as possible.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -132,7 +131,7 @@ def _aligned(gaits: list[Gait]) -> list[NDArray[np.float64]]:
 
 def gait_track(
     gait: str | Gait,
-    phase_hint: NDArray[np.float64] | Callable[[], NDArray[np.float64]],
+    s: NDArray[np.float64],
     speed: NDArray[np.float64],
     hip_height: float,
 ) -> GaitTrack:
@@ -142,14 +141,16 @@ def gait_track(
     ----------
     gait : str or Gait
         A gait, its name, or ``"auto"`` (chosen by speed).
-    phase_hint : array, shape (G,), or a function returning one
-        An approximate gait phase along the grid, cycles, non-decreasing (it
-        sets how far a transition spreads; any stride law close to the real
-        one will do); a function is called only if the gait changes.
+    s : array, shape (G,)
+        The grid's arc lengths, metres, increasing.
     speed : array, shape (G,)
         Asked speed along the grid, m/s, > 0.
     hip_height : float
         Metres.
+
+    A change is spread in the phase of the unblended gaits (each sample's
+    chosen gait's own stride): close enough to the blended phase to set how
+    far a transition reaches.
     """
     fr = froude(speed, hip_height)
     if gait == AUTO:
@@ -163,19 +164,20 @@ def gait_track(
     K = len(gaits)
     if K == 1:
         return _one_gait_track(gaits[0], fr, speed, hip_height)
+    inv_k = np.stack([1.0 / stride_length(g, speed, hip_height) for g in gaits], axis=1)
+    rows = np.arange(len(speed))
+    unblended = inv_k[rows, index]  # 1/m of each sample's own gait
+    hint = np.concatenate([[0.0], np.cumsum(0.5 * np.diff(s) * (unblended[1:] + unblended[:-1]))])
     weight = np.zeros((len(speed), K))
-    weight[np.arange(len(speed)), index] = 1.0
-    hint = phase_hint() if callable(phase_hint) else phase_hint
+    weight[rows, index] = 1.0
     weight = _smooth_in_phase(weight, hint, TRANSITION_CYCLES)
     offs = np.stack(_aligned(gaits))  # (K, 4)
     duty = np.zeros(len(speed))
-    inv = np.zeros(len(speed))
     bob = np.zeros(len(speed))
     crouch = np.zeros(len(speed))
     flight = np.zeros(len(speed))
     for k, g in enumerate(gaits):
         duty += weight[:, k] * g.duty_at(fr)
-        inv += weight[:, k] / stride_length(g, speed, hip_height)
         bob += weight[:, k] * g.bob_at(fr)
         crouch += weight[:, k] * g.crouch_at(fr)
         flight += weight[:, k] * g.flight_at(fr)
@@ -184,7 +186,7 @@ def gait_track(
         weight=weight,
         duty=duty,
         offsets=weight @ offs,
-        inv_stride=inv,
+        inv_stride=np.sum(weight * inv_k, axis=1),
         spine_flex=weight @ np.array([g.spine_flex for g in gaits]),
         bob=bob,
         crouch=crouch,
