@@ -202,9 +202,6 @@ def _trunk_motion(
     height = bob(tl.phase, 1.0) * bob_amp * level + _flight_height(tl, feet) - crouch
     flex_amp = along(tl.sigma, tl.s_grid, tl.track.spine_flex) * level
     flex = spine_flex(feet.leg_phase[:, 2], flex_amp)  # the left hind's own phase
-    # Extending the spine raises both girdles about the mid-back; the mid-back dips by
-    # as much, so shoulders and hips keep their height while the legs are far out.
-    height = height + FLEX_DIP * size * flex
     return height, flex
 
 
@@ -260,18 +257,6 @@ def _drop_short_runs(mask: NDArray[np.bool_], shortest: int) -> NDArray[np.bool_
     return mask & (np.cumsum(cut)[:-1] == 0)
 
 
-#: Metres (size 1) the mid-back rises per radian of spine flexion (+ flexed).
-FLEX_DIP = 0.0
-#: Share of a fore leg's swing after which its carpus is unfolded again (1: it unfolds
-#: as it lands; earlier reaches further but turns the shoulder past its limit).
-UNFOLD_AT = 1.0
-
-
-def _fold(swing: NDArray[np.float64]) -> NDArray[np.float64]:
-    """How far each fore paw is folded up, 0..1, from the swing progress (0 in stance)."""
-    return np.sin(np.pi * np.minimum(swing / UNFOLD_AT, 1.0)) ** 2
-
-
 def _level(speed: NDArray[np.float64]) -> NDArray[np.float64]:
     top = float(speed.max()) if speed.size else 0.0
     return speed / top if top > 0 else np.zeros_like(speed)
@@ -301,6 +286,7 @@ def _pose(
     Q32 = [np.empty((len(p.heading), len(sk), 4), np.float32) for p in plans]
     ratio = [np.empty((len(p.heading), 4)) for p in plans]
     tasks = [(i, a) for i, p in enumerate(plans) for a in range(0, len(p.heading), _CHUNK)]
+    levels = [gait_level(p) for p in plans]  # once a plan, not once a chunk
 
     def pose_chunk(task: tuple[int, int]) -> None:
         i, a = task
@@ -314,9 +300,9 @@ def _pose(
             "tail": p.tail_yaw[b],
             "size": np.full(len(p.heading[b]), p.skeleton.size),
             "target": p.feet.position[b],
-            "fold": _fold(p.feet.swing[b]),
+            "fold": np.sin(np.pi * p.feet.swing[b]) ** 2,
             "root_pos": root_position(p, b),
-            "level": gait_level(p)[b],
+            "level": levels[i][b],
             "flex": p.flex[b],
         }
         Q32[i][b], ratio[i][b] = _pose_arrays(part, sk)
