@@ -35,7 +35,7 @@ from quadwalk.body.torso import LEAN_RAMP_TIME, steady_lean, wrap_angle
 from quadwalk.path.graph import build_path
 from quadwalk.path.io import path_graph_from_dict
 from quadwalk.path.segments import Path
-from quadwalk.strides import strides, transitions
+from quadwalk.strides import Strides, strides, transitions
 
 # A joint "pops" when it turns faster than any swing needs: 3000 deg/s is 50
 # degrees in one frame at 60 fps. Swing-phase carpal folding peaks near 2000.
@@ -179,15 +179,14 @@ def gait_timing(anim: Animation) -> tuple[NDArray, NDArray]:
     return duty, offs
 
 
-def _walking_frames(anim: Animation) -> NDArray[np.bool_]:
+def _walking_frames(anim: Animation, st: Strides) -> NDArray[np.bool_]:
     """Frames of strides the classifier names walks (a walk file: every frame)."""
     if set(anim.gait_names) == {"walk"}:
         return np.ones(anim.n_frames, bool)
-    st = strides(anim.contact, anim.time, anim.speed)
     return st.frames_of("walk", anim.n_frames)
 
 
-def gait_metrics(anim: Animation) -> list[Metric]:
+def gait_metrics(anim: Animation, st: Strides | None = None) -> list[Metric]:
     """Timing against the plan, and what each gait of the walk measures, stride by stride.
 
     * duty factor and phase offset errors: each steady stride's measured duty
@@ -198,9 +197,11 @@ def gait_metrics(anim: Animation) -> list[Metric]:
       classifier (:mod:`quadwalk.strides`) names other than the plan's gait;
     * per gait: strides, duty factor, flight, stride frequency against speed;
     * the transitions, where the classified gait changes.
+
+    ``st``: the animation's strides, if already split.
     """
     out: list[Metric] = []
-    st = strides(anim.contact, anim.time, anim.speed)
+    st = strides(anim.contact, anim.time, anim.speed) if st is None else st
     by_phase = strides(anim.contact, anim.time, anim.speed, clock=anim.phase)
     if len(st) == 0:
         return out
@@ -399,9 +400,10 @@ def check(anim: Animation) -> Report:
                 )
             )
     m.append(Metric("largest lean", float(np.degrees(np.abs(anim.lean).max())), "deg"))
-    m.extend(gait_metrics(anim))
+    st = strides(anim.contact, anim.time, anim.speed)
+    m.extend(gait_metrics(anim, st))
     n, margin = stability(anim)
-    walking = _walking_frames(anim)
+    walking = _walking_frames(anim, st)
     m.append(
         Metric(
             "fewest feet down",

@@ -77,9 +77,9 @@ class Strides:
     def frames_of(self, name: str, n_frames: int) -> NDArray[np.bool_]:
         """Frames inside strides classified ``name``, shape (F,)."""
         inside = np.zeros(n_frames + 1, np.int64)
-        for a, b in zip(self.start[self.gait == name], self.end[self.gait == name], strict=True):
-            inside[a] += 1
-            inside[b] -= 1
+        k = self.gait == name
+        np.add.at(inside, self.start[k], 1)
+        np.add.at(inside, self.end[k], -1)
         return np.cumsum(inside)[:-1] > 0
 
 
@@ -143,7 +143,6 @@ def strides(
         acceleration within a stride.
     """
     clock = time if clock is None else clock
-    F = len(time)
     x = contact[:, _LH].astype(np.int8)
     td = np.flatnonzero(np.diff(x) == 1) + 1
     if len(td) < 2:
@@ -179,7 +178,6 @@ def strides(
     if len(gait) >= 3:
         lone = (gait[1:-1] != gait[:-2]) & (gait[1:-1] != gait[2:])
         gait[1:-1][lone] = "transition"
-    del F
     return Strides(start, end, gait, duty, limb, flight, 1.0 / T, v)
 
 
