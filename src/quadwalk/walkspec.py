@@ -213,15 +213,8 @@ def walk_spec(
     pad = 2.0 * lam_max + 1.5 * size
     grid_step = GRID_STEP * size
 
-    # Duration t = integral of dsigma / V over the virtual walk (midpoint rule;
-    # 1/V is bounded, so the estimate is close whatever the profile).
     first, last = -lead, distance + lead
-    edges = np.linspace(first, last, _DURATION_PROBE)
-    mid = 0.5 * (edges[1:] + edges[:-1])
-    v_mid = np.asarray(body(np.clip(mid, first, last)), dtype=float)
-    if v_mid.shape != mid.shape or not np.all(np.isfinite(v_mid)) or np.any(v_mid <= 0):
-        raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
-    duration = float(np.sum(np.diff(edges) / v_mid))
+    duration = walk_duration(body, first, last)
     frames_f = duration * fps + 1.0
     grid_f = (last - first + 2 * pad) / grid_step + 1.0
     joints = len(dog_skeleton(1.0))
@@ -267,6 +260,18 @@ def _check_acceleration(V: Callable[[np.ndarray], np.ndarray], distance: float, 
             f"{name}: at {s[k]:.3g} m the dog would change speed at {a[k]:.3g} m/s²; a dog "
             f"manages at most {MAX_ACCELERATION:.3g} m/s² (0.6 g, Williams et al. 2009)"
         )
+
+
+def walk_duration(V: Callable[[np.ndarray], np.ndarray], first: float, last: float) -> float:
+    """Seconds to walk from arc length ``first`` to ``last`` (metres) at ``V(s)``:
+    ``integral ds / V`` by the midpoint rule (1/V is bounded, so the estimate is
+    close whatever the profile)."""
+    edges = np.linspace(first, last, _DURATION_PROBE)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    v_mid = np.asarray(V(np.clip(mid, first, last)), dtype=float)
+    if v_mid.shape != mid.shape or not np.all(np.isfinite(v_mid)) or np.any(v_mid <= 0):
+        raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
+    return float(np.sum(np.diff(edges) / v_mid))
 
 
 def check_frames(spec: WalkSpec, frames: int) -> None:

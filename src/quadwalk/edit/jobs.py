@@ -66,7 +66,6 @@ class RenderJob:
     done: int = 0
     error: str | None = None
     finished_at: float | None = None  # time.monotonic() when done or failed
-    started_at: float | None = None
     anim: Any = field(default=None, repr=False)  # the walk, until it is rendered
 
     def info(self) -> dict[str, Any]:
@@ -232,7 +231,7 @@ class RenderJobs:
                 if self.closing.is_set():
                     return
                 job = self.queue.popleft()
-                job.state, job.started_at = "running", time.monotonic()
+                job.state = "running"
             self._run(job)
 
     def _run(self, job: RenderJob) -> None:

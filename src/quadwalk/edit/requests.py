@@ -154,10 +154,10 @@ class WalkSpec:
         """Seconds of walking asked for (before any standing start and stop)."""
         if isinstance(self.speed, float):
             return self.distance / self.speed
-        s, v = np.array(self.speed).T
-        grid = np.linspace(0.0, self.distance, 4097)
-        inv = 1.0 / np.interp(grid, s, v)
-        return float(np.sum(0.5 * (inv[1:] + inv[:-1]) * np.diff(grid)))
+        from quadwalk.gait.schedule import speed_profile
+        from quadwalk.walkspec import walk_duration
+
+        return walk_duration(speed_profile(list(self.speed)), 0.0, self.distance)
 
     @property
     def mean_speed(self) -> float:
