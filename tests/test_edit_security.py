@@ -102,6 +102,10 @@ def test_token_is_required_then_kept_in_a_cookie() -> None:
     assert c.get("/api/initial").status_code == 403
     assert "token" in c.get("/").json()["error"]
     assert c.get("/static/app.js").status_code == 200  # the page's code is not a secret
+    # A wrong token on a public file is answered, but never with the real one in a cookie.
+    guess = c.get("/static/app.js?token=guess")
+    assert guess.status_code == 200 and token not in str(guess.headers)
+    assert c.get("/api/initial").status_code == 403
     assert c.get("/api/initial", headers={"Authorization": f"token {token}"}).status_code == 200
     assert c.get("/api/initial", headers={"Authorization": "token wrong"}).status_code == 403
     assert post(c, "/api/path", fig2(), Authorization=f"Bearer {token}").status_code == 200

@@ -130,6 +130,12 @@ class _Request:
     headers: dict[str, str] = field(default_factory=dict)
     query: dict[str, list[str]] = field(default_factory=dict)
     cookies: dict[str, str] = field(default_factory=dict)
+    port: int | None = None  # the server's, which names the cookie
+
+    @property
+    def url_token(self) -> str | None:
+        """The ``?token=`` of the URL, if any."""
+        return (self.query.get("token") or [None])[0]
 
     @classmethod
     def of(cls, scope: Scope) -> _Request:
@@ -147,7 +153,10 @@ class _Request:
                 jar = SimpleCookie()
             cookies = {k: m.value for k, m in jar.items()}
         query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
-        return cls(scope.get("method", "GET"), scope.get("path", "/"), headers, query, cookies)
+        port = (scope.get("server") or (None, None))[1]
+        return cls(
+            scope.get("method", "GET"), scope.get("path", "/"), headers, query, cookies, port
+        )
 
 
 def cookie_name(port: int | None) -> str:
@@ -178,11 +187,13 @@ class GuardMiddleware:
             status, message = refusal
             await _send_error(send, status, message)
             return
-        port = (scope.get("server") or (None, None))[1]
-        offered = (req.query.get("token") or [None])[0]
-        if self.policy.token is not None and offered is not None:
+        if self.policy.token is not None and self.policy.token_ok(req.url_token):
             # The URL's token, once: keep it in a cookie so the page's own requests carry it.
-            morsel = f"{cookie_name(port)}={self.policy.token}; Path=/; HttpOnly; SameSite=Strict"
+            # (Only the right one: the public static files are answered whatever the token,
+            # and their answer must not hand the real one to whoever guessed.)
+            morsel = (
+                f"{cookie_name(req.port)}={self.policy.token}; Path=/; HttpOnly; SameSite=Strict"
+            )
 
             async def send_with_cookie(message: Message) -> None:
                 if message["type"] == "http.response.start":
@@ -224,10 +235,9 @@ class GuardMiddleware:
                     got = ctype or "none"
                     return 415, f"the body must be Content-Type: application/json, got {got}"
         if policy.token is not None and not req.path.startswith(PUBLIC_PREFIXES):
-            port = (scope.get("server") or (None, None))[1]
             offered = (
-                (req.query.get("token") or [None])[0]
-                or req.cookies.get(cookie_name(port))
+                req.url_token
+                or req.cookies.get(cookie_name(req.port))
                 or _authorization_token(req.headers.get("authorization"))
             )
             if not policy.token_ok(offered):
