@@ -7,6 +7,9 @@ Each function draws a reproducible field from its seed; nothing lies within 3 m 
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Iterator
+
 import numpy as np
 
 from quadwalk.route.obstacles import Obstacles
@@ -19,14 +22,19 @@ def _away(c: np.ndarray) -> bool:
     return min(np.linalg.norm(c - np.array(START[:2])), np.linalg.norm(c - np.array(GOAL[:2]))) > 3
 
 
+def _centres(rng: np.random.Generator, half: float) -> Iterator[np.ndarray]:
+    """Random centres in the square of ``half`` metres about the origin, away from the
+    start and goal, drawn one at a time (so a shape's own draws follow its centre's)."""
+    while True:
+        c = rng.uniform(-half, half, 2)
+        if _away(c):
+            yield c
+
+
 def circles(seed: int = 0, n: int = 200) -> Obstacles:
     """``n`` circles of radius 0.2-0.8 m."""
     rng = np.random.default_rng(seed)
-    centers: list[np.ndarray] = []
-    while len(centers) < n:
-        c = rng.uniform(-20, 20, 2)
-        if _away(c):
-            centers.append(c)
+    centers = list(itertools.islice(_centres(rng, 20.0), n))
     return Obstacles(np.array(centers), rng.uniform(0.2, 0.8, n))
 
 
@@ -34,10 +42,7 @@ def thin_triangles(seed: int = 0, n: int = 200) -> Obstacles:
     """``n`` thin triangles: long side 0.5-2 m, apex 0.05-0.25 m off it."""
     rng = np.random.default_rng(seed)
     polys = []
-    while len(polys) < n:
-        c = rng.uniform(-19, 19, 2)
-        if not _away(c):
-            continue
+    for c in itertools.islice(_centres(rng, 19.0), n):
         L, th = rng.uniform(0.5, 2.0), rng.uniform(0, 2 * np.pi)
         u = np.array([np.cos(th), np.sin(th)])
         v = np.array([-u[1], u[0]])
@@ -50,10 +55,7 @@ def star_polygons(seed: int = 0, n: int = 100) -> Obstacles:
     """``n`` star-shaped polygons of 5-20 vertices, up to 1.5 m from their centre."""
     rng = np.random.default_rng(seed)
     polys = []
-    while len(polys) < n:
-        c = rng.uniform(-19, 19, 2)
-        if not _away(c):
-            continue
+    for c in itertools.islice(_centres(rng, 19.0), n):
         k = int(rng.integers(5, 21))
         a = np.sort(rng.uniform(0, 2 * np.pi, k))
         r = rng.uniform(0.5, 1.5) * rng.uniform(0.4, 1.0, k)
