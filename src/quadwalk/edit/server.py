@@ -45,11 +45,12 @@ import threading
 import time
 import weakref
 from collections import OrderedDict
-from collections.abc import AsyncIterator, Iterable, Iterator
+from collections.abc import AsyncIterator, Callable, Iterable, Iterator
 from importlib import resources
 from pathlib import Path as FilePath
 from typing import Any
 
+import uvicorn
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html
@@ -479,44 +480,43 @@ def load_initial(file: str | FilePath | None) -> dict[str, Any] | None:
     return json.loads(FilePath(file).read_text())
 
 
-class _Uvicorn:
-    """Factory of a uvicorn server whose signals stop the editor cleanly (see EditorServer)."""
+class _SignalServer(uvicorn.Server):
+    """A uvicorn server whose signals stop the editor cleanly (see :class:`EditorServer`).
 
-    @staticmethod
-    def make(app: FastAPI, on_stop: Any) -> Any:
-        import uvicorn
+    uvicorn's own handlers re-raise the signal after shutdown, and a second
+    Ctrl-C skips the lifespan: SIGTERM then killed the process before its
+    folder was removed. These stop the same way whatever the signal, calling
+    ``on_stop`` at once so that running work gives up.
+    """
 
-        class Server(uvicorn.Server):
-            received: int | None = None
-
-            @contextlib.contextmanager
-            def capture_signals(self) -> Iterator[None]:
-                # uvicorn's own handlers re-raise the signal after shutdown, and a second
-                # Ctrl-C skips the lifespan: SIGTERM then killed the process before its
-                # folder was removed. These stop the same way whatever the signal.
-                if threading.current_thread() is not threading.main_thread():
-                    yield
-                    return
-                sigs = (signal.SIGINT, signal.SIGTERM)
-                previous = {s: signal.signal(s, self.on_signal) for s in sigs}
-                try:
-                    yield
-                finally:
-                    for s, handler in previous.items():
-                        signal.signal(s, handler)
-
-            def on_signal(self, sig: int, frame: Any) -> None:
-                self.received = sig
-                if self.should_exit:  # asked twice: don't wait for anything
-                    self.force_exit = True
-                self.should_exit = True
-                on_stop()
-
+    def __init__(self, app: FastAPI, on_stop: Callable[[], None]) -> None:
         config = uvicorn.Config(
             app, log_level="warning", access_log=False, lifespan="on",
             timeout_graceful_shutdown=SHUTDOWN_GRACE_SECONDS,
         )  # fmt: skip
-        return Server(config)
+        super().__init__(config)
+        self.on_stop = on_stop
+        self.received: int | None = None
+
+    @contextlib.contextmanager
+    def capture_signals(self) -> Iterator[None]:
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        sigs = (signal.SIGINT, signal.SIGTERM)
+        previous = {s: signal.signal(s, self.on_signal) for s in sigs}
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+    def on_signal(self, sig: int, frame: Any) -> None:
+        self.received = sig
+        if self.should_exit:  # asked twice: don't wait for anything
+            self.force_exit = True
+        self.should_exit = True
+        self.on_stop()
 
 
 class EditorServer:
@@ -531,7 +531,7 @@ class EditorServer:
         self.app = app
         self.socket = sock
         self.token = token
-        self._server = _Uvicorn.make(app, self._stopping)
+        self._server = _SignalServer(app, self._stopping)
         self._thread: threading.Thread | None = None
 
     def _stopping(self) -> None:
