@@ -25,6 +25,10 @@ TWO_PI = 2.0 * math.pi
 FULL_TURN_ATOL = 1e-9
 #: Circles whose centres are closer than this times their radius are one circle.
 SAME_CIRCLE_RTOL = 1e-9
+#: Arcs sweeping less than this (radians) are dropped from a finished route: the
+#: tangents either side are then collinear to within R * 1e-6 m, and the one line
+#: replacing them passes inside the circle by at most R * 1e-13 m.
+EMPTY_SWEEP = 1e-6
 
 
 @dataclass(frozen=True)
@@ -121,6 +125,30 @@ def chain_to_graph(turns: Sequence[Turn], start_angle: float, end_angle: float) 
         circles.append(_touching(last.center, last.radius, last.sense, end_angle))
         end_angle = end_angle + math.pi
     return PathGraph(tuple(circles), False, float(start_angle), float(end_angle))
+
+
+def drop_empty_arcs(graph: PathGraph) -> PathGraph:
+    """``graph`` without the arcs that sweep (almost) nothing: same path, no 0° arcs.
+
+    A shortest route that runs straight past a circle (two collinear tangents
+    touching it at one point, as along a polygon's edge between its corner
+    circles) turns on it by zero. An inner such circle is left out (the tangent
+    between its neighbours is the same line); on the first or last circle the
+    open path starts or ends at the tangent point instead (``start_angle`` /
+    ``end_angle`` None). Closed graphs are returned unchanged.
+    """
+    if graph.closed:
+        return graph
+    path = build_path(graph)
+    arcs = np.flatnonzero(path.is_arc)
+    empty = set(path.circle[arcs[np.abs(path.sweep[arcs]) < EMPTY_SWEEP]].tolist())
+    if not empty:
+        return graph
+    n = len(graph.circles)
+    keep = tuple(c for i, c in enumerate(graph.circles) if i in (0, n - 1) or i not in empty)
+    start = None if 0 in empty else graph.start_angle
+    end = None if n - 1 in empty else graph.end_angle
+    return PathGraph(keep, False, start, end)
 
 
 def turns_match(a: Circle, b: Circle) -> bool:

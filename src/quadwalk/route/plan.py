@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 from collections.abc import Sequence
@@ -13,7 +14,7 @@ from numpy.typing import NDArray
 
 from quadwalk.errors import CancelledError, InputError
 from quadwalk.path.graph import PathGraph, build_path
-from quadwalk.route.chain import Turn, chain_to_graph, turns_of_graph
+from quadwalk.route.chain import Turn, chain_to_graph, drop_empty_arcs, turns_of_graph
 from quadwalk.route.dubins import WORDS, dubins_path_graph, shortest_dubins
 from quadwalk.route.obstacles import (
     MAX_COORD,
@@ -179,7 +180,28 @@ def plan_route(
         it can be), or the deadline passed.
     CancelledError
         ``cancel`` was set.
+
+    Arcs that sweep nothing (a route running straight past a circle) are left
+    out of the graph (:func:`~quadwalk.route.chain.drop_empty_arcs`).
     """
+    plan = _plan(
+        start, goal, radius, via, corners, obstacles, margin, n_headings, cancel, deadline
+    )
+    return dataclasses.replace(plan, graph=drop_empty_arcs(plan.graph))
+
+
+def _plan(
+    start: Sequence[float],
+    goal: Sequence[float],
+    radius: float,
+    via: Sequence[Sequence[float]],
+    corners: bool,
+    obstacles: Obstacles | None,
+    margin: float,
+    n_headings: int,
+    cancel: threading.Event | None,
+    deadline: float | None,
+) -> RoutePlan:
     if cancel is not None and cancel.is_set():
         raise CancelledError("route planning cancelled")
     if isinstance(radius, bool) or not isinstance(radius, int | float | np.floating | np.integer):
