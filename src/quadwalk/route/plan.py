@@ -184,9 +184,7 @@ def plan_route(
     Arcs that sweep nothing (a route running straight past a circle) are left
     out of the graph (:func:`~quadwalk.route.chain.drop_empty_arcs`).
     """
-    plan = _plan(
-        start, goal, radius, via, corners, obstacles, margin, n_headings, cancel, deadline
-    )
+    plan = _plan(start, goal, radius, via, corners, obstacles, margin, n_headings, cancel, deadline)
     return dataclasses.replace(plan, graph=drop_empty_arcs(plan.graph))
 
 
