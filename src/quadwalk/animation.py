@@ -58,7 +58,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path as FilePath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,6 +68,9 @@ from quadwalk.body.transforms import matrices_from_quaternions
 from quadwalk.budget import Budget, check_npz
 from quadwalk.errors import InputError
 from quadwalk.util import atomic_write
+
+if TYPE_CHECKING:
+    from quadwalk.path import Path, PathGraph
 
 FK_CHUNK = 8192  # frames of forward kinematics at a time: bounds its float64 temporaries
 
@@ -126,6 +129,27 @@ class Animation:
     def label(self) -> NDArray[np.str_]:
         """Segment label per frame, shape (F,)."""
         return np.asarray(self.segment_labels)[self.segment]
+
+    @cached_property
+    def path_graph(self) -> PathGraph | None:
+        """The path graph the dog walked, read from ``path_json``; None without one.
+
+        A ``path_json`` that is not a valid graph is an InputError.
+        """
+        if not self.path_json.strip():
+            return None
+        from quadwalk.path import parse_path_graph
+
+        return parse_path_graph(self.path_json)
+
+    @cached_property
+    def path(self) -> Path | None:
+        """The walked path (:attr:`path_graph` built once); None without one."""
+        if self.path_graph is None:
+            return None
+        from quadwalk.path import build_path
+
+        return build_path(self.path_graph)
 
     @cached_property
     def world_matrices(self) -> NDArray[np.float64]:

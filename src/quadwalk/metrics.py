@@ -22,7 +22,6 @@ written by anyone can be checked. Hard limits make ``quadwalk check`` exit 1.
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -32,8 +31,6 @@ from quadwalk.animation import Animation
 from quadwalk.body.ik import JOINT_LIMITS, limit_violations
 from quadwalk.body.skeleton import LEGS
 from quadwalk.body.torso import LEAN_RAMP_TIME, steady_lean, wrap_angle
-from quadwalk.path.graph import build_path
-from quadwalk.path.io import path_graph_from_dict
 from quadwalk.path.segments import Path
 from quadwalk.strides import Strides, strides, transitions
 
@@ -104,10 +101,8 @@ def foot_slide(anim: Animation) -> float:
 
 
 def path_of(anim: Animation) -> Path | None:
-    """The path the animation walked, from its ``path_json``, or None."""
-    if not anim.path_json:
-        return None
-    return build_path(path_graph_from_dict(json.loads(anim.path_json)))
+    """The path the animation walked (:attr:`Animation.path`), or None."""
+    return anim.path
 
 
 def _steady_arc_frames(anim: Animation, path: Path) -> NDArray[np.bool_]:

@@ -132,11 +132,9 @@ class _Blob:
 
 def _path_points(anim: Animation) -> NDArray[np.float64] | None:
     """The walked path as quadwalk points (N, 3) on the ground, or None without one."""
-    if not anim.path_json.strip():
+    path = anim.path
+    if path is None:
         return None
-    from quadwalk.path import build_path, parse_path_graph
-
-    path = build_path(parse_path_graph(anim.path_json))
     L = path.total_length
     n = int(min(max(np.ceil(L / PATH_STEP), 2), 200_000))
     s = np.linspace(0.0, L, n + 1)

@@ -414,19 +414,10 @@ def camera_track(anim: Animation, mode: str = "follow") -> CameraTrack:
 
 def _scene_path(anim: Animation) -> tuple[Any, Any] | None:
     """(graph, path) from ``anim.path_json``, or None when it has none or it is bad."""
-    if not anim.path_json:
-        return None
-    cached = anim.meta.get("_render_path") if isinstance(anim.meta, dict) else None
-    if cached is not None:
-        return cached
-    from quadwalk.path import build_path, parse_path_graph
-
     try:
-        graph = parse_path_graph(anim.path_json)
-        out = (graph, build_path(graph))
+        return None if anim.path is None else (anim.path_graph, anim.path)
     except InputError:
         return None
-    return out
 
 
 def ribbon(

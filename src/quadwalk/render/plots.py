@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from quadwalk.animation import Animation
 from quadwalk.body.skeleton import LEGS
+from quadwalk.body.torso import steady_lean
 from quadwalk.constants import G
 from quadwalk.errors import InputError
 from quadwalk.path.graph import PathGraph, candidate_tangents
@@ -173,12 +174,7 @@ def footholds(anim: Animation) -> list[tuple[NDArray[np.float64], NDArray[np.int
 
 
 def _anim_path(anim: Animation) -> tuple[PathGraph, Path] | None:
-    if not anim.path_json:
-        return None
-    from quadwalk.path import build_path, parse_path_graph
-
-    graph = parse_path_graph(anim.path_json)
-    return graph, build_path(graph)
+    return None if anim.path is None else (anim.path_graph, anim.path)
 
 
 def _draw_footholds(anim: Animation, ax: Axes, ms: float = 3.0) -> None:
@@ -228,8 +224,10 @@ def plot_footprints(anim: Animation, ax: Axes | None = None, *, window: float = 
         L = path.total_length
         s = np.linspace(0.0, np.nextafter(L, 0), max(2, int(L / 0.01)))
         p = path.evaluate(s).position
-        ax.plot(p[:, 0], p[:, 1], color=PATH_COLOR, lw=2.5, alpha=0.8, zorder=3)
-    ax.plot(*anim.root_position[:, :2].T, color="#555b66", lw=0.8, ls=":", label="body centre")
+    else:
+        p = anim.root_position[:, :2]
+    # The body centre walks the path exactly (eq. 3): one solid line is both.
+    ax.plot(*p.T, color=PATH_COLOR, lw=2.5, alpha=0.8, zorder=3, label="path = body centre")
     for leg, (pos, _) in zip(LEGS, footholds(anim), strict=True):
         ax.plot(
             pos[:, 0],
@@ -373,7 +371,7 @@ def plot_lean(anim: Animation, axes: tuple[Axes, Axes] | None = None) -> tuple[A
     else:
         top, bottom = axes
     s = anim.s
-    eq5 = np.arctan(anim.speed**2 * anim.curvature / G)
+    eq5 = steady_lean(anim.speed, anim.curvature)
     top.plot(s, np.degrees(eq5), color="#b3261e", lw=1.2, ls="--", label="eq. 5: atan(V²κ/g)")
     top.plot(s, np.degrees(anim.lean), color=PATH_COLOR, lw=1.8, label="torso lean")
     top.axhline(0, color="#999999", lw=0.6)
@@ -419,21 +417,44 @@ def stride_lengths(anim: Animation) -> dict[str, tuple[NDArray[np.float64], NDAr
     return out
 
 
+def segment_stride_means(anim: Animation) -> NDArray[np.float64]:
+    """Mean stride length of every leg on every path segment, shape (4, M), metres.
+
+    A stride (from one foothold's mid-stance to the next) counts on each segment
+    the body travels along meanwhile, weighted by the distance travelled there:
+    a segment shorter than a stride (Fig. 2's A3 is 0.29 m) still gets every
+    leg's strides across it. NaN where a leg has no stride over a segment.
+    """
+    M = len(anim.segment_labels)
+    ds = np.abs(np.diff(anim.s, prepend=anim.s[:1]))
+    out = np.full((len(LEGS), M), np.nan)
+    for i, (pos, mid) in enumerate(footholds(anim)):
+        if len(mid) < 2:
+            continue
+        d = np.linalg.norm(np.diff(pos[:, :2], axis=0), axis=1)
+        # Frame f (mid[k] < f <= mid[k+1]) moves the body during stride k.
+        f = np.arange(mid[0] + 1, mid[-1] + 1)
+        k = np.searchsorted(mid, f, side="left") - 1
+        W = np.bincount(k * M + anim.segment[f], weights=ds[f], minlength=len(d) * M)
+        W = W.reshape(len(d), M)
+        total = W.sum(axis=0)
+        out[i] = np.divide(d @ W, total, out=np.full(M, np.nan), where=total > 0)
+    return out
+
+
 def plot_stride(anim: Animation, ax: Axes | None = None) -> Axes:
-    """Mean stride length per leg on each path segment (grouped bars)."""
+    """Mean stride length per leg on each path segment (grouped bars), by
+    :func:`segment_stride_means`."""
     if ax is None:
         _, ax = new_figure((12.0, 4.8))
     labels = anim.segment_labels
     M = len(labels)
-    strides = stride_lengths(anim)
+    means = segment_stride_means(anim)
     x = np.arange(M)
     width = 0.2
     lo, hi = np.inf, -np.inf
     for i, leg in enumerate(LEGS):
-        d, seg = strides[leg]
-        count = np.bincount(seg, minlength=M)
-        total = np.bincount(seg, weights=d, minlength=M)
-        mean = np.divide(total, count, out=np.full(M, np.nan), where=count > 0)
+        mean = means[i]
         ax.bar(x + (i - 1.5) * width, mean, width, color=LEG_COLORS[leg], label=leg)
         if np.isfinite(mean).any():
             lo, hi = min(lo, np.nanmin(mean)), max(hi, np.nanmax(mean))

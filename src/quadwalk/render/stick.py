@@ -8,12 +8,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from quadwalk.animation import Animation
+from quadwalk.render.plots import LEG_COLORS
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
-
-LEG_COLORS = {"LF": "#d62728", "RF": "#1f77b4", "LH": "#ff7f0e", "RH": "#17becf"}
-
 
 def _bone_color(name: str) -> str:
     return LEG_COLORS.get(name[:2], "#333333")
