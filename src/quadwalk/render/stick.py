@@ -13,6 +13,7 @@ from quadwalk.render.plots import LEG_COLORS
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+
 def _bone_color(name: str) -> str:
     return LEG_COLORS.get(name[:2], "#333333")
 
