@@ -15,8 +15,8 @@ import tempfile
 import time
 
 from quadwalk.animate import walk
-from quadwalk.demo import example_graph_file
 from quadwalk.path import load_path_graph
+from quadwalk.path.io import example_file
 from quadwalk.render.gl import Renderer
 
 
@@ -37,7 +37,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-demo", action="store_true", help="skip the demo timing")
     args = ap.parse_args()
-    anim = walk(load_path_graph(example_graph_file("fig2")), fps=30.0)
+    anim = walk(load_path_graph(example_file("fig2")), fps=30.0)
     for size in ((640, 480), (1280, 720)):
         for samples, label in ((0, "FXAA"), (4, "4x MSAA")):
             fps = render_fps(anim, size, samples)

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import io
 import math
+import select
+import subprocess
+import sys
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -12,7 +16,7 @@ from quadwalk.animate import walk
 from quadwalk.animation import Animation
 from quadwalk.body.skeleton import LEGS
 from quadwalk.path import build_path, load_path_graph
-from quadwalk.render import plots
+from quadwalk.render import plots, video
 from quadwalk.route.obstacles import load_obstacles, points_in_polygon
 from quadwalk.route.plan import plan_route
 
@@ -89,3 +93,101 @@ def test_footprints_legend_shows_the_lines_as_drawn(fig2_lap: Animation) -> None
     shown = legend[top.get_label()]
     assert shown.get_linestyle() == top.get_linestyle()
     assert shown.get_color() == top.get_color()
+
+
+def test_gif_keeps_the_rendered_colours_without_banding(
+    fig2_lap: Animation, tmp_path: FilePath
+) -> None:
+    """Stumble 5: the GIF took one frame's median-cut palette, undithered (banding:
+    a 5x5-blurred GIF frame was 1.3 levels off the render on average; now < 0.5)."""
+    from PIL import Image, ImageFilter
+
+    from quadwalk.render.gl import Renderer
+
+    size, fps = (320, 180), 10.0
+    out = tmp_path / "walk.gif"
+    spec = video.VideoSpec(out, size, fps, seconds=3.0)
+    (res,) = video.render_videos(fig2_lap, [spec], progress=False)
+    shown = video.frame_indices(fig2_lap, fps, 3.0)
+    assert res.frames == len(shown) == 31
+    picks = [3, 15, 30]
+    with Renderer(fig2_lap, size, "follow") as r:
+        truth = [Image.fromarray(im.copy()) for im in r.frames(shown[picks])]
+
+    def blur(im: Image.Image) -> np.ndarray:
+        return np.asarray(im.filter(ImageFilter.BoxBlur(2)), float)
+
+    with Image.open(out) as gif:
+        assert gif.n_frames == res.frames
+        for j, want in zip(picks, truth, strict=True):
+            gif.seek(j)
+            got = gif.convert("RGB")
+            assert np.abs(blur(got) - blur(want)).mean() < 0.5
+
+
+def test_gif_defaults_are_small(fig2_lap: Animation) -> None:
+    assert video.DEFAULT_SIZE[".gif"][0] <= 640 and video.DEFAULT_FPS[".gif"] <= 15
+
+
+class _Log(io.StringIO):
+    """A stream that is not a terminal (a log file, a CI pipe)."""
+
+    def isatty(self) -> bool:
+        return False
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_render_progress_in_a_log_prints_a_line_every_10_s_with_the_time_left() -> None:
+    """Stumble 4: nothing was printed for minutes when the output was not a terminal."""
+    t = [100.0]
+    log = _Log()
+    bar = video.Progress(480, "fig2.mp4", log, clock=lambda: t[0])
+    for done in range(1, 481):  # 16 frames a second for 30 s
+        t[0] += 0.0625
+        bar.update(done)
+    bar.close()
+    lines = log.getvalue().splitlines()
+    assert len(lines) == 3, lines  # at 10, 20 and 30 s
+    assert lines[0] == "fig2.mp4:  33% (160/480 frames), 16.0 fps, about 20 s left"
+    assert "about 10 s left" in lines[1] and "100%" in lines[2]
+
+
+def test_short_renders_stay_quiet_in_a_log_and_a_terminal_gets_an_estimate() -> None:
+    t = [0.0]
+    log = _Log()
+    bar = video.Progress(30, "x.gif", log, clock=lambda: t[0])
+    for done in range(1, 31):
+        t[0] += 0.1
+        bar.update(done)
+    assert log.getvalue() == ""
+    term = _Terminal()
+    bar = video.Progress(3000, "x.mp4", term, clock=lambda: t[0])
+    for done in range(1, 3001):
+        t[0] += 0.0625
+        bar.update(done)
+    bar.close()
+    assert "about 2 min 55 s left" in term.getvalue() and term.getvalue().endswith("\n")
+
+
+def test_the_demo_says_each_step_at_once_into_a_pipe() -> None:
+    """Stumble 4: print() into a pipe is held back until the demo ends; the demo's
+    lines are flushed as they are said."""
+    code = (
+        "import sys, time\n"
+        "from quadwalk.demo import say\n"
+        "say('walking'); time.sleep(60)\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, cwd=ROOT
+    )
+    try:
+        assert proc.stdout is not None
+        ready, _, _ = select.select([proc.stdout], [], [], 30.0)
+        assert ready and proc.stdout.readline() == "walking\n"
+    finally:
+        proc.kill()
+        proc.wait()

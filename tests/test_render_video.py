@@ -130,9 +130,16 @@ def test_two_videos_in_one_pass(anim: Animation, tmp_path: FilePath) -> None:
     assert (tmp_path / "a.mp4").stat().st_size > 0 and (tmp_path / "a.gif").stat().st_size > 0
 
 
-def test_gif_delays_add_up() -> None:
-    d = video.gif_delays_ms(45, 15.0)
-    assert sum(d) == 3000 and all(x % 10 == 0 for x in d)
+def test_gif_at_15_fps_keeps_real_time(anim: Animation, tmp_path: FilePath) -> None:
+    out = tmp_path / "walk.gif"
+    res = video.render_video(anim, out, size=(160, 90), fps=15, progress=False)
+    with Image.open(out) as im:
+        delays = []
+        for i in range(im.n_frames):
+            im.seek(i)
+            delays.append(im.info["duration"])
+    assert len(delays) == res.frames and all(d % 10 == 0 for d in delays)
+    assert sum(delays) == pytest.approx(res.frames / 15 * 1000, abs=10)
 
 
 def test_failed_render_leaves_no_file_and_keeps_the_old_one(

@@ -282,13 +282,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     # Refuse a bad output, size or frame rate before any work.
     out = check_output_file(args.output, ", ".join(RENDER_FORMATS))
     output_format(out)
-    size = parse_size(args.size)
+    size = None if args.size is None else parse_size(args.size)
     if args.fps is not None:
         check_video_fps(args.fps)
     anim = load_render_input(args.file, args.fps, cli_budget(args))
     r = render_file(anim, out, size=size, camera=args.camera, fps=args.fps, frame=args.frame)
     print(
-        f"wrote {out}: {r.frames} frame{'s' if r.frames != 1 else ''} {size[0]}x{size[1]}"
+        f"wrote {out}: {r.frames} frame{'s' if r.frames != 1 else ''} {r.size[0]}x{r.size[1]}"
         f"{f' at {r.fps:g} fps' if r.frames > 1 else ''}, {args.camera} camera, "
         f"{r.seconds:.1f} s"
     )
@@ -503,7 +503,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("file", type=FilePath, help="animation .npz, or a path graph .json to walk")
     v.add_argument("-o", "--output", required=True, type=FilePath, metavar="OUT.mp4|gif|png")
     v.add_argument("--camera", choices=CAMERAS, default="follow", help="default follow")
-    v.add_argument("--size", default="1280x720", help="WxH pixels (default 1280x720)")
+    v.add_argument("--size", help="WxH pixels (default 1280x720; a GIF 640x360)")
     v.add_argument("--fps", type=float, help="video frame rate (default 30 MP4, 15 GIF)")
     v.add_argument("--frame", type=int, help="PNG: animation frame (default the middle)")
     v.set_defaults(func=cmd_render)

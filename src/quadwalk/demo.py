@@ -11,18 +11,19 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path as FilePath
 from typing import Any
 
 from quadwalk.errors import InputError
 
-#: The demo's video settings (the GIF is every third MP4 frame at half size, so a
-#: whole lap stays a file one can mail).
+#: The demo's video settings: the MP4 is the whole lap; the GIF every third MP4
+#: frame at half size over the first GIF_SECONDS, a few MB for a README or a chat
+#: (a GIF of a moving camera costs about 24 kB a frame at this size).
 MP4_SIZE = (854, 480)
 MP4_FPS = 30.0
 GIF_SIZE = (427, 240)
 GIF_FPS = 10.0
+GIF_SECONDS = 15.0
 
 
 @dataclass
@@ -35,24 +36,30 @@ class DemoResult:
     seconds: dict[str, float] = field(default_factory=dict)
 
 
-def example_graph_file(name: str = "fig2") -> FilePath:
-    """Path of a bundled example graph."""
-    return FilePath(str(resources.files("quadwalk") / "examples" / f"{name}.json"))
+def say(line: str) -> None:
+    """Print one line at once, also when stdout is a pipe or a file (a log, CI),
+    where Python would otherwise hold it back until the demo ends."""
+    print(line, flush=True)
 
 
 def run_demo(
     out: str | FilePath = "quadwalk-demo",
     *,
-    log: Callable[[str], None] = print,
+    log: Callable[[str], None] = say,
     mp4_size: tuple[int, int] = MP4_SIZE,
     progress: bool = True,
 ) -> DemoResult:
-    """Run the demo into directory ``out`` (created if missing)."""
+    """Run the demo into directory ``out`` (created if missing).
+
+    ``log`` gets a line per step; ``progress`` shows the render's progress and
+    time left on stderr (a bar on a terminal, a line every 10 s elsewhere).
+    """
     from quadwalk.animate import walk
     from quadwalk.animation import save_animation
     from quadwalk.export.bvh import export_bvh
     from quadwalk.export.gltf import export_gltf
     from quadwalk.path import load_path_graph
+    from quadwalk.path.io import example_file
     from quadwalk.render.plots import PLOT_KINDS, plot_animation
     from quadwalk.render.video import VideoSpec, render_videos
 
@@ -69,7 +76,8 @@ def run_demo(
         res.seconds[name] = time.perf_counter() - t0
         return value
 
-    graph = load_path_graph(example_graph_file("fig2"))
+    log(f"walking one lap of Fig. 2 into {out}/ ...")
+    graph = load_path_graph(example_file("fig2"))
     anim = step("walk", lambda: walk(graph, fps=60.0, laps=1.0))
     log(
         f"walked one lap of Fig. 2: {anim.s[-1] - anim.s[0]:.2f} m in {anim.time[-1]:.1f} s, "
@@ -94,12 +102,17 @@ def run_demo(
         step(f"plot {kind}", lambda f=f, kind=kind: plot_animation(anim, kind, f))
         wrote(f, f"plot: {kind}")
     mp4, gif = out / "fig2.mp4", out / "fig2.gif"
-    specs = [VideoSpec(mp4, mp4_size, MP4_FPS), VideoSpec(gif, GIF_SIZE, GIF_FPS)]
+    specs = [VideoSpec(mp4, mp4_size, MP4_FPS), VideoSpec(gif, GIF_SIZE, GIF_FPS, GIF_SECONDS)]
+    log(
+        f"rendering {mp4.name} ({mp4_size[0]}x{mp4_size[1]}, {anim.time[-1]:.0f} s at "
+        f"{MP4_FPS:g} fps) and {gif.name}: the longest step, with its own time estimate"
+    )
     rm, rg = step("video", lambda: render_videos(anim, specs, progress=progress))
     wrote(mp4, f"H.264 video {rm.size[0]}x{rm.size[1]}, {rm.frames} frames at {rm.fps:g} fps")
     wrote(gif, f"GIF {rg.size[0]}x{rg.size[1]}, {rg.frames} frames at {rg.fps:g} fps")
 
     from quadwalk.metrics import check
 
+    log("measuring the motion ...")
     res.report = step("metrics", lambda: check(anim))
     return res

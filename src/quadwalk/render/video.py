@@ -7,15 +7,20 @@ and never replaces an existing file with a partial one.
 
 MP4 goes through the ffmpeg binary that ``imageio-ffmpeg`` ships (libx264,
 ``yuv420p`` so that ordinary players and browsers play it, ``+faststart``).
-GIF is written with Pillow on one global palette taken from the first frame
-(the scene's colours barely change), with per-frame delays that keep the GIF
-in real time although GIF delays are whole centiseconds.
+GIF goes through the same ffmpeg: one palette for the whole GIF
+(``palettegen`` over frames sampled across it, rendered first), each frame
+mapped onto it with Sierra dithering (``paletteuse``), so gradients do not
+band; frames stream through, nothing is kept in memory. GIFs are large for
+their pixels (every frame of a moving camera changes), so their defaults are
+small: :data:`DEFAULT_SIZE` and :data:`DEFAULT_FPS`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -35,6 +40,11 @@ IMAGE_FORMATS = (".png",)
 RENDER_FORMATS = VIDEO_FORMATS + IMAGE_FORMATS
 #: Default output frame rates (capped at the animation's own).
 DEFAULT_FPS = {".mp4": 30.0, ".gif": 15.0}
+#: Default output sizes, (W, H) pixels: a GIF is about 24 kB a frame at 427x240
+#: (Fig. 2 under the follow camera), 4x that at 854x480.
+DEFAULT_SIZE = {".mp4": (1280, 720), ".gif": (640, 360), ".png": (1280, 720)}
+#: Frames sampled across a GIF for its one palette.
+PALETTE_SAMPLES = 12
 
 
 @dataclass(frozen=True)
@@ -48,32 +58,72 @@ class RenderResult:
     seconds: float
 
 
-class Progress:
-    """A one-line progress bar on a terminal (stderr); silent elsewhere."""
+def _clock_text(seconds: float) -> str:
+    """``42 s`` or ``3 min 05 s``."""
+    seconds = max(0, round(seconds))
+    return f"{seconds} s" if seconds < 60 else f"{seconds // 60} min {seconds % 60:02d} s"
 
-    def __init__(self, total: int, label: str, stream: IO[str] | None = None) -> None:
+
+class Progress:
+    """Render progress with a time estimate.
+
+    On a terminal, a one-line bar redrawn every 0.1 s with the frame rate and
+    the time left. Elsewhere (a log, CI), one line every ``interval`` seconds
+    (none for a render shorter than that): percentage, frames, frame rate and
+    the time left. ``clock`` is a monotonic clock in seconds (a fake one in
+    tests).
+    """
+
+    def __init__(
+        self,
+        total: int,
+        label: str,
+        stream: IO[str] | None = None,
+        *,
+        interval: float = 10.0,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self.total = max(int(total), 1)
         self.label = label
         self.stream = sys.stderr if stream is None else stream
-        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.start = time.perf_counter()
-        self._last = 0.0
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.interval = interval if not self.tty else 0.1
+        self.clock = clock
+        self.start = clock()
+        self._last = self.start
+        self._drawn = False
+
+    def estimate(self, done: int, now: float) -> str:
+        """``12.3 fps, about 31 s left`` after ``done`` frames at time ``now``."""
+        elapsed = max(now - self.start, 1e-9)
+        rate = done / elapsed
+        left = (self.total - done) / rate if rate > 0 else float("inf")
+        eta = _clock_text(left) if np.isfinite(left) else "?"
+        return f"{rate:.1f} fps, about {eta} left"
 
     def update(self, done: int) -> None:
-        if not self.enabled:
+        now = self.clock()
+        if done < self.total and now - self._last < self.interval:
             return
-        now = time.perf_counter()
-        if done < self.total and now - self._last < 0.1:
-            return
+        if not self.tty and done >= self.total and not self._drawn:
+            return  # a short render in a log: no line
         self._last = now
         frac = done / self.total
-        bar = "#" * int(28 * frac)
-        rate = done / max(now - self.start, 1e-9)
-        self.stream.write(f"\r{self.label} [{bar:<28}] {done}/{self.total} frames {rate:5.1f} fps")
+        if self.tty:
+            bar = "#" * int(28 * frac)
+            self.stream.write(
+                f"\r{self.label} [{bar:<28}] {done}/{self.total} frames, {self.estimate(done, now)}"
+            )
+        else:
+            self.stream.write(
+                f"{self.label}: {100 * frac:3.0f}% ({done}/{self.total} frames), "
+                f"{self.estimate(done, now)}\n"
+            )
+        self._drawn = True
         self.stream.flush()
 
     def close(self) -> None:
-        if self.enabled:
+        if self.tty and self._drawn:
             self.stream.write("\n")
             self.stream.flush()
 
@@ -98,28 +148,29 @@ def check_video_fps(fps: float) -> float:
     return float(fps)
 
 
-def frame_indices(anim: Animation, fps: float) -> NDArray[np.intp]:
-    """Animation frames to show for an output at ``fps`` (nearest frame in time)."""
+def frame_indices(anim: Animation, fps: float, seconds: float | None = None) -> NDArray[np.intp]:
+    """Animation frames to show for an output at ``fps`` (nearest frame in time),
+    over the first ``seconds`` (default: all)."""
     check_video_fps(fps)
     duration = (anim.n_frames - 1) / anim.fps
+    if seconds is not None:
+        if not (np.isfinite(seconds) and seconds > 0):
+            raise InputError(f"video length must be a number of seconds > 0, got {seconds:g}")
+        duration = min(duration, seconds)
     n = int(np.floor(duration * fps + 1e-9)) + 1
     idx = np.rint(np.arange(n) / fps * anim.fps).astype(np.intp)
     return np.clip(idx, 0, anim.n_frames - 1)
 
 
-def gif_delays_ms(n: int, fps: float) -> list[int]:
-    """Per-frame GIF delays (ms, whole centiseconds) that add up to real time."""
-    cs = np.rint(np.arange(n + 1) * 100.0 / fps).astype(int)
-    return [int(x) * 10 for x in np.maximum(np.diff(cs), 1)]
-
-
 @dataclass(frozen=True)
 class VideoSpec:
-    """One video output: file (``.mp4``/``.gif``), size (W, H) px, frame rate."""
+    """One video output: file (``.mp4``/``.gif``), size (W, H) px, frame rate,
+    and ``seconds``: the first that many seconds of the animation (None: all)."""
 
     file: FilePath
     size: tuple[int, int]
     fps: float
+    seconds: float | None = None
 
 
 class _Mp4Writer:
@@ -149,37 +200,51 @@ class _Mp4Writer:
         self._gen.close()
 
 
+def _ffmpeg(size: tuple[int, int], fps: float, *args: str) -> list[str]:
+    """An ffmpeg command reading rgb24 frames of ``size`` at ``fps`` from stdin."""
+    import imageio_ffmpeg
+
+    w, h = size
+    return [
+        imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-loglevel", "error", "-y",
+        "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "pipe:0",
+        *args,
+    ]  # fmt: skip
+
+
+def gif_palette(frames: Sequence[NDArray[np.uint8]], out: FilePath) -> None:
+    """Write the 256-colour palette (16x16 PNG) of ``frames`` (H, W, 3) to ``out``."""
+    h, w = frames[0].shape[:2]
+    cmd = _ffmpeg((w, h), 1.0, "-vf", "palettegen=stats_mode=full", "-f", "image2", str(out))
+    data = b"".join(np.ascontiguousarray(f).tobytes() for f in frames)
+    r = subprocess.run(cmd, input=data, capture_output=True)
+    if r.returncode:
+        raise RuntimeError(f"ffmpeg palettegen failed: {r.stderr.decode(errors='replace')[-300:]}")
+
+
 class _GifWriter:
-    """Pillow GIF on the first frame's palette, real-time per-frame delays."""
+    """ffmpeg GIF on one palette (:func:`gif_palette`), Sierra-dithered, streamed."""
 
-    def __init__(self, tmp: FilePath, fps: float) -> None:
-        self.tmp, self.fps = tmp, fps
-        self.frames: list[Any] = []
-        self.palette: Any = None
-
-    def send(self, img: NDArray[np.uint8]) -> None:
-        from PIL import Image
-
-        im = Image.fromarray(img)
-        if self.palette is None:
-            self.palette = im.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
-        self.frames.append(im.quantize(palette=self.palette, dither=Image.Dither.NONE))
-
-    def finish(self) -> None:
-        if not self.frames:
-            return
-        self.frames[0].save(
-            self.tmp,
-            format="GIF",
-            save_all=True,
-            append_images=self.frames[1:],
-            duration=gif_delays_ms(len(self.frames), self.fps),
-            loop=0,
-            optimize=False,
+    def __init__(self, tmp: FilePath, size: tuple[int, int], fps: float, palette: FilePath):
+        graph = "[0:v][1:v]paletteuse=dither=sierra2_4a:diff_mode=rectangle"
+        cmd = _ffmpeg(size, fps, "-i", str(palette), "-lavfi", graph, "-loop", "0")
+        self._proc = subprocess.Popen(
+            [*cmd, "-f", "gif", str(tmp)], stdin=subprocess.PIPE, stderr=subprocess.PIPE
         )
 
+    def send(self, img: NDArray[np.uint8]) -> None:
+        assert self._proc.stdin is not None
+        self._proc.stdin.write(np.ascontiguousarray(img).tobytes())
+
+    def finish(self) -> None:
+        _, err = self._proc.communicate()
+        if self._proc.returncode:
+            raise RuntimeError(f"ffmpeg GIF failed: {err.decode(errors='replace')[-300:]}")
+
     def close(self) -> None:
-        self.frames = []
+        if self._proc.poll() is None:  # stopped before finish(): no partial GIF
+            self._proc.kill()
+            self._proc.communicate()
 
 
 def _resize(img: NDArray[np.uint8], size: tuple[int, int]) -> NDArray[np.uint8]:
@@ -211,7 +276,7 @@ def render_videos(
     """
     if not specs:
         return []
-    specs = [VideoSpec(FilePath(s.file), tuple(s.size), float(s.fps)) for s in specs]
+    specs = [VideoSpec(FilePath(s.file), tuple(s.size), float(s.fps), s.seconds) for s in specs]
     for s in specs:
         ext = output_format(s.file)
         if ext not in VIDEO_FORMATS:
@@ -219,7 +284,7 @@ def render_videos(
         w, h = s.size
         if ext == ".mp4" and (w % 2 or h % 2):
             raise InputError(f"MP4 (yuv420p) needs an even width and height, got {w}x{h}")
-        frame_indices(anim, s.fps)  # validates fps
+        frame_indices(anim, s.fps, s.seconds)  # validates fps and seconds
     base = specs[0].size
     for s in specs[1:]:
         if abs(s.size[0] * base[1] - s.size[1] * base[0]) > max(base):
@@ -229,7 +294,7 @@ def render_videos(
     # Output frame j of spec s shows master frame pick[s][j] (nearest in time).
     picks = []
     for s in specs:
-        n = len(frame_indices(anim, s.fps))
+        n = len(frame_indices(anim, s.fps, s.seconds))
         j = np.rint(np.arange(n) * master_fps / s.fps).astype(np.intp)
         picks.append(np.clip(j, 0, len(master) - 1))
     wanted = np.zeros(len(master), bool)
@@ -241,12 +306,16 @@ def render_videos(
     with contextlib.ExitStack() as stack:
         r = stack.enter_context(Renderer(anim, base, camera))
         writers: list[Any] = []
-        for s in specs:
+        scratch = FilePath(stack.enter_context(tempfile.TemporaryDirectory(prefix="quadwalk-")))
+        for k, (s, p) in enumerate(zip(specs, picks, strict=True)):
             tmp = stack.enter_context(atomic_path(s.file))
             if output_format(s.file) == ".mp4":
                 wr: Any = _Mp4Writer(tmp, s.size, s.fps, crf)
             else:
-                wr = _GifWriter(tmp, s.fps)
+                sample = np.unique(p[np.linspace(0, len(p) - 1, PALETTE_SAMPLES).astype(int)])
+                palette = scratch / f"palette{k}.png"
+                gif_palette([_resize(im, s.size) for im in r.frames(master[sample])], palette)
+                wr = _GifWriter(tmp, s.size, s.fps, palette)
             stack.callback(wr.close)
             writers.append(wr)
         # count[s][m]: how many output frames of spec s show master frame m
@@ -278,7 +347,7 @@ def render_video(
     anim: Animation,
     out: str | FilePath,
     *,
-    size: tuple[int, int] = (1280, 720),
+    size: tuple[int, int] | None = None,
     camera: str = "follow",
     fps: float | None = None,
     progress: bool = True,
@@ -289,7 +358,8 @@ def render_video(
 
     Parameters
     ----------
-    size : (width, height) in pixels; MP4 needs both even.
+    size : (width, height) in pixels; MP4 needs both even. Default
+        :data:`DEFAULT_SIZE` (a GIF 640x360).
     camera : ``follow`` | ``top`` | ``fixed`` (see :mod:`quadwalk.render.gl`).
     fps : output frame rate; default 30 for MP4 and 15 for GIF, at most the
         animation's own.
@@ -303,7 +373,7 @@ def render_video(
         raise InputError(f"{out}: not a video format (use {', '.join(VIDEO_FORMATS)})")
     if fps is None:
         fps = min(DEFAULT_FPS[ext], anim.fps)
-    spec = VideoSpec(out, size, float(fps))
+    spec = VideoSpec(out, DEFAULT_SIZE[ext] if size is None else size, float(fps))
     return render_videos(
         anim, [spec], camera=camera, progress=progress, crf=crf, on_frame=on_frame
     )[0]
@@ -314,15 +384,16 @@ def render_still(
     out: str | FilePath,
     *,
     frame: int = 0,
-    size: tuple[int, int] = (1280, 720),
+    size: tuple[int, int] | None = None,
     camera: str = "follow",
 ) -> RenderResult:
-    """Render one animation frame to a PNG file."""
+    """Render one animation frame to a PNG file (``size`` default 1280x720)."""
     from PIL import Image
 
     out = FilePath(out)
     if output_format(out) != ".png":
         raise InputError(f"{out}: a still frame is written as .png")
+    size = DEFAULT_SIZE[".png"] if size is None else size
     if not 0 <= frame < anim.n_frames:
         raise InputError(f"--frame {frame} out of range 0..{anim.n_frames - 1}")
     t0 = time.perf_counter()
@@ -337,14 +408,15 @@ def render_file(
     anim: Animation,
     out: str | FilePath,
     *,
-    size: tuple[int, int] = (1280, 720),
+    size: tuple[int, int] | None = None,
     camera: str = "follow",
     fps: float | None = None,
     frame: int | None = None,
     progress: bool = True,
 ) -> RenderResult:
     """Render to ``out`` by its extension: ``.mp4``/``.gif`` video or a ``.png`` still
-    (``frame``, default the middle of the animation)."""
+    (``frame``, default the middle of the animation); ``size`` default
+    :data:`DEFAULT_SIZE` of the format."""
     ext = output_format(out)
     if ext == ".png":
         k = anim.n_frames // 2 if frame is None else int(frame)
