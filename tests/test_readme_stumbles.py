@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 import math
 import select
 import subprocess
@@ -15,7 +16,10 @@ import pytest
 from quadwalk.animate import walk
 from quadwalk.animation import Animation
 from quadwalk.body.skeleton import LEGS
+from quadwalk.cli import main
 from quadwalk.path import build_path, load_path_graph
+from quadwalk.path.graph import sense_warnings
+from quadwalk.path.io import path_graph_from_dict
 from quadwalk.render import plots, video
 from quadwalk.route.obstacles import load_obstacles, points_in_polygon
 from quadwalk.route.plan import plan_route
@@ -176,11 +180,7 @@ def test_short_renders_stay_quiet_in_a_log_and_a_terminal_gets_an_estimate() -> 
 def test_the_demo_says_each_step_at_once_into_a_pipe() -> None:
     """Stumble 4: print() into a pipe is held back until the demo ends; the demo's
     lines are flushed as they are said."""
-    code = (
-        "import sys, time\n"
-        "from quadwalk.demo import say\n"
-        "say('walking'); time.sleep(60)\n"
-    )
+    code = "import sys, time\nfrom quadwalk.demo import say\nsay('walking'); time.sleep(60)\n"
     proc = subprocess.Popen(
         [sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, cwd=ROOT
     )
@@ -191,3 +191,30 @@ def test_the_demo_says_each_step_at_once_into_a_pipe() -> None:
     finally:
         proc.kill()
         proc.wait()
+
+
+SQUARE = {
+    "circles": [{"center": c, "radius": 1.0} for c in ([0, 0], [6, 0], [6, 6], [0, 6])],
+    "tangents": ["external"] * 4,
+    "closed": True,
+}
+
+
+def test_loops_from_the_wrong_first_sense_are_named_with_the_fix(
+    tmp_path: FilePath, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Stumble 8: circles listed counter-clockwise with the default clockwise first
+    sense loop 270° round every circle, with no hint."""
+    graph = path_graph_from_dict(SQUARE)
+    (warning,) = sense_warnings(graph)
+    assert warning.startswith("A1 270°, A3 270°, A5 270°, A7 270° sweep more than a half-turn")
+    assert "first_sense 'ccw'" in warning and "would avoid them" in warning
+    assert sense_warnings(path_graph_from_dict(SQUARE | {"first_sense": "ccw"})) == []
+    for name in ("fig2", "figure8", "open"):
+        assert sense_warnings(load_path_graph(ROOT / "examples" / f"{name}.json")) == [], name
+    f = tmp_path / "square.json"
+    f.write_text(json.dumps(SQUARE))
+    assert main(["path", str(f)]) == 0
+    assert f"warning: {warning}" in capsys.readouterr().out.splitlines()
+    assert main(["path", str(f), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["warnings"] == [warning]

@@ -27,7 +27,7 @@ from quadwalk.budget import CLI_HINT, Budget, parse_frames, parse_memory
 from quadwalk.errors import InputError
 from quadwalk.gait.patterns import GAITS
 from quadwalk.path import Path, PathGraph, build_path, load_path_graph
-from quadwalk.path.graph import SENSE_NAMES
+from quadwalk.path.graph import SENSE_NAMES, sense_warnings
 from quadwalk.path.io import example_file, path_segments_json  # noqa: F401  (also the CLI's)
 from quadwalk.util import atomic_write, check_output_file
 
@@ -63,6 +63,7 @@ def path_summary(graph: PathGraph, path: Path) -> str:
             f"({x0:7.3f}, {y0:7.3f})  ({x1:7.3f}, {y1:7.3f})  {detail}"
         )
     lines.append(f"total length {path.total_length:.3f} m")
+    lines += [f"warning: {w}" for w in sense_warnings(graph, path)]
     return "\n".join(lines)
 
 
@@ -128,6 +129,7 @@ def cmd_path(args: argparse.Namespace) -> int:
             "length": path.total_length,
             "closed": graph.closed,
             "segments": path_segments_json(path),
+            "warnings": sense_warnings(graph, path),
         }
         print(json.dumps(doc, indent=2))
     else:

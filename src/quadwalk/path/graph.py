@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -215,11 +215,52 @@ def _missing_tangent_message(graph: PathGraph, i: int, j: int) -> str:
     return f"{inner} lies inside {outer}: no external tangent between them"
 
 
+def _arc_angles(
+    graph: PathGraph, p_a: np.ndarray, p_b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entry and exit angles (radians, ccw from +x) on every circle, shape (n,),
+    and which circles carry an arc: all of a closed graph's; on an open one C1
+    and Cn only with their ``start_angle`` / ``end_angle``."""
+    n = len(graph.circles)
+    C = graph.centers
+    into = np.roll(p_b, 1, axis=0) if graph.closed else np.vstack([C[:1], p_b])
+    out_of = p_a if graph.closed else np.vstack([p_a, C[-1:]])
+    entry = np.arctan2(into[:, 1] - C[:, 1], into[:, 0] - C[:, 0])
+    exit_ = np.arctan2(out_of[:, 1] - C[:, 1], out_of[:, 0] - C[:, 0])
+    has_arc = np.ones(n, bool)
+    if not graph.closed:
+        has_arc[0] = graph.start_angle is not None
+        has_arc[-1] = graph.end_angle is not None
+        entry[0] = graph.start_angle if has_arc[0] else entry[0]
+        exit_[-1] = graph.end_angle if has_arc[-1] else exit_[-1]
+    return entry, exit_, has_arc
+
+
+def _sweeps(
+    entry: np.ndarray, exit_: np.ndarray, S: np.ndarray, C: np.ndarray, R: np.ndarray
+) -> np.ndarray:
+    """Radians swept from ``entry`` to ``exit_`` in sense ``S``, in [0, 2 pi); a
+    sweep a rounding short of a full turn is 0 (see ``_FULL_TURN_ATOL``)."""
+    sweep = (S * (exit_ - entry)) % (2 * math.pi)
+    missing = 2 * math.pi - sweep
+    scale = np.maximum.reduce([np.ones_like(R), np.abs(C[:, 0]), np.abs(C[:, 1]), R])
+    full_turn = (missing < _FULL_TURN_ATOL) | (R * missing < _FULL_TURN_LTOL * scale)
+    return np.where(full_turn, 0.0, sweep)
+
+
+def _unwrapped(direction0: np.ndarray, turn: np.ndarray) -> np.ndarray:
+    """Start headings made continuous: each segment's start heading moved by whole
+    turns to within half a turn of where the previous one ended (its start plus
+    ``turn``, its curvature times length)."""
+    step = np.round((direction0[:-1] + turn[:-1] - direction0[1:]) / (2 * math.pi))
+    return direction0 + 2 * math.pi * np.concatenate([[0.0], np.cumsum(step)])
+
+
 def build_path(graph: PathGraph) -> Path:
     """Turn a path graph into its arc-length parameterised path.
 
     Segments alternate arcs and lines and are labelled as in the paper: the arc
-    on C_i is ``A(2i-1)``, the tangent leaving C_i is ``L(2i)``.
+    on C_i is ``A(2i-1)``, the tangent leaving it ``L(2i)``.
 
     Raises
     ------
@@ -236,94 +277,70 @@ def build_path(graph: PathGraph) -> Path:
         i = int(np.flatnonzero(~ok)[0])
         raise InputError(_missing_tangent_message(graph, int(ia[i]), int(ib[i])))
 
-    # Entry and exit angles of every circle that carries an arc.
-    def angle_of(p: np.ndarray, i: int) -> float:
-        return math.atan2(p[1] - C[i, 1], p[0] - C[i, 0])
+    entry, exit_, has_arc = _arc_angles(graph, p_a, p_b)
+    a = np.flatnonzero(has_arc)  # the circles with an arc, in order
+    sweep = _sweeps(entry[a], exit_[a], S[a], C[a], R[a])
+    stop = entry[a] + S[a] * sweep
+    on_circle = C[a] + R[a, None] * np.stack([np.cos(stop), np.sin(stop)], axis=-1)
+    arc_end = np.where((a < m)[:, None], p_a[np.minimum(a, m - 1)], on_circle)
+    arc_start = C[a] + R[a, None] * np.stack([np.cos(entry[a]), np.sin(entry[a])], axis=-1)
+    line_length = np.einsum("ij,ij->i", p_b - p_a, u)
 
-    arcs: dict[int, tuple[float, float]] = {}
-    for i in range(n):
-        if graph.closed:
-            entry, exit_ = angle_of(p_b[(i - 1) % n], i), angle_of(p_a[i], i)
-        elif i == 0:
-            if graph.start_angle is None:
-                continue
-            entry, exit_ = graph.start_angle, angle_of(p_a[0], 0)
-        elif i == n - 1:
-            if graph.end_angle is None:
-                continue
-            entry, exit_ = angle_of(p_b[n - 2], i), graph.end_angle
-        else:
-            entry, exit_ = angle_of(p_b[i - 1], i), angle_of(p_a[i], i)
-        arcs[i] = (entry, exit_)
-
-    labels: list[str] = []
-    is_arc: list[bool] = []
-    start: list[np.ndarray] = []
-    end: list[np.ndarray] = []
-    direction0: list[float] = []  # wrapped heading at segment start
-    curvature: list[float] = []
-    length: list[float] = []
-    center: list[np.ndarray] = []
-    radius: list[float] = []
-    circle: list[int] = []
-    for i in range(n):
-        if i in arcs:
-            entry, exit_ = arcs[i]
-            sweep = (S[i] * (exit_ - entry)) % (2 * math.pi)
-            missing = 2 * math.pi - sweep
-            scale = max(1.0, abs(C[i, 0]), abs(C[i, 1]), R[i])
-            if missing < _FULL_TURN_ATOL or R[i] * missing < _FULL_TURN_LTOL * scale:
-                sweep = 0.0
-            c = C[i]
-            p0 = c + R[i] * np.array([math.cos(entry), math.sin(entry)])
-            end_angle = entry + S[i] * sweep
-            p1 = (
-                p_a[i] if i < m else c + R[i] * np.array([math.cos(end_angle), math.sin(end_angle)])
-            )
-            labels.append(f"A{2 * i + 1}")
-            is_arc.append(True)
-            start.append(p0)
-            end.append(p1)
-            direction0.append(entry + S[i] * math.pi / 2)
-            curvature.append(S[i] / R[i])
-            length.append(R[i] * sweep)
-            center.append(c)
-            radius.append(R[i])
-            circle.append(i)
-        if i < m:
-            labels.append(f"L{2 * i + 2}")
-            is_arc.append(False)
-            start.append(p_a[i])
-            end.append(p_b[i])
-            direction0.append(math.atan2(u[i, 1], u[i, 0]))
-            curvature.append(0.0)
-            length.append(float(np.dot(p_b[i] - p_a[i], u[i])) if ok[i] else 0.0)
-            center.append(np.array([np.nan, np.nan]))
-            radius.append(math.inf)
-            circle.append(-1)
-
-    # Unwrap headings so they are continuous from segment to segment.
-    heading0 = np.empty(len(labels))
-    prev_end = None
-    for j, h in enumerate(direction0):
-        if prev_end is not None:
-            h += 2 * math.pi * round((prev_end - h) / (2 * math.pi))
-        heading0[j] = h
-        prev_end = h + curvature[j] * length[j]
-
+    # Arcs and lines in travel order: A(2i+1) on C_i, then L(2i+2) leaving it.
+    order = np.argsort(np.concatenate([2 * a, 2 * ia + 1]), kind="stable")
+    arc_is = np.concatenate([np.ones(len(a), bool), np.zeros(m, bool)])[order]
+    labels = [f"A{2 * i + 1}" for i in a] + [f"L{2 * i + 2}" for i in ia]
+    curvature = np.concatenate([S[a] / R[a], np.zeros(m)])[order]
+    length = np.concatenate([R[a] * sweep, line_length])[order]
+    direction0 = np.concatenate([entry[a] + S[a] * math.pi / 2, np.arctan2(u[:, 1], u[:, 0])])
     return Path(
-        labels=tuple(labels),
-        is_arc=np.array(is_arc),
-        start=np.array(start),
-        end=np.array(end),
-        heading0=heading0,
-        curvature=np.array(curvature),
-        length=np.maximum(np.array(length), 0.0),
-        center=np.array(center),
-        radius=np.array(radius),
-        circle=np.array(circle),
+        labels=tuple(labels[k] for k in order),
+        is_arc=arc_is,
+        start=np.concatenate([arc_start, p_a])[order],
+        end=np.concatenate([arc_end, p_b])[order],
+        heading0=_unwrapped(direction0[order], curvature * length),
+        curvature=curvature,
+        length=np.maximum(length, 0.0),
+        center=np.concatenate([C[a], np.full((m, 2), np.nan)])[order],
+        radius=np.concatenate([R[a], np.full(m, math.inf)])[order],
+        circle=np.concatenate([a, np.full(m, -1)])[order],
         closed=graph.closed,
     )
+
+
+def half_turn_arcs(path: Path) -> list[tuple[str, float]]:
+    """``(label, |sweep|)`` (radians) of every arc sweeping more than a half-turn."""
+    big = np.flatnonzero(path.is_arc & (np.abs(path.sweep) > math.pi))
+    return [(path.labels[j], float(abs(path.sweep[j]))) for j in big]
+
+
+def sense_warnings(graph: PathGraph, path: Path | None = None) -> list[str]:
+    """Warnings on the senses of ``graph`` (built as ``path``): a warning is not
+    an error, the graph is valid. Empty, or one line when arcs sweep more than a
+    half-turn and flipping every sense (``first_sense`` the other way, same
+    tangent kinds) gives fewer such arcs; typically circles listed
+    counter-clockwise round the course with the default clockwise first sense,
+    which makes the path loop round each circle and cross itself.
+    """
+    path = build_path(graph) if path is None else path
+    big = half_turn_arcs(path)
+    if not big:
+        return []
+    flipped = replace(graph, circles=tuple(replace(c, sense=-c.sense) for c in graph.circles))
+    try:
+        other = half_turn_arcs(build_path(flipped))
+    except InputError:  # no such tangent the other way round
+        return []
+    if len(other) >= len(big):
+        return []
+    arcs = ", ".join(f"{label} {math.degrees(w):.0f}°" for label, w in big)
+    sense = SENSE_NAMES[-graph.circles[0].sense]
+    fix = "would avoid them" if not other else f"would leave {len(other)}"
+    return [
+        f"{arcs} sweep{'s' if len(big) == 1 else ''} more than a half-turn (the path loops "
+        f"round the circle{'s' if len(big) > 1 else ''}): first_sense {sense!r} (C1 "
+        f"{'counter-clockwise' if sense == 'ccw' else 'clockwise'}, every sense flipped) {fix}"
+    ]
 
 
 def candidate_tangents(graph: PathGraph) -> np.ndarray:
