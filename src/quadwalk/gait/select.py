@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from quadwalk.constants import G
 from quadwalk.errors import InputError
 from quadwalk.gait.patterns import AUTO, GAITS, Gait, froude, get_gait, stride_length
 
@@ -236,7 +237,7 @@ def check_gait_range(gait: Gait, speed: NDArray[np.float64], hip_height: float) 
     """An explicit gait asked below its lowest Froude number: InputError naming the range."""
     fr = froude(speed, hip_height)
     if gait.min_froude > 0 and float(np.min(fr)) < gait.min_froude:
-        v_min = float(np.sqrt(gait.min_froude * 9.81 * hip_height))
+        v_min = float(np.sqrt(gait.min_froude * G * hip_height))
         raise InputError(
             f"speed {float(np.min(speed)):.3g} m/s is too slow for a {gait.name} of this dog: "
             f"its {gait.name} starts at {v_min:.2g} m/s (Froude number {gait.min_froude:g}); "

@@ -157,11 +157,6 @@ def turns_match(a: Circle, b: Circle) -> bool:
     return ta.same_circle(Turn(b.center, b.radius, b.sense, 0.0))
 
 
-def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
-    """Wrap radians to ``[-pi, pi)``."""
-    return (np.asarray(a) + math.pi) % TWO_PI - math.pi
-
-
 def turns_of_graph(graph: PathGraph) -> tuple[list[Turn], float, float]:
     """The chain of turns an open path graph walks, and its start and end angles.
 
