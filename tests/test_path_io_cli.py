@@ -70,7 +70,8 @@ def test_json_output(name: str, capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(capsys, "path", f, "--json")
     assert code == 0
     doc = json.loads(out)
-    assert set(doc) == {"length", "closed", "segments"}
+    assert set(doc) == {"length", "closed", "segments", "warnings"}
+    assert doc["warnings"] == []  # the examples' senses are right
     assert doc["closed"] is graph.closed
     segs = doc["segments"]
     assert [s["label"] for s in segs] == list(path.labels)
