@@ -13,7 +13,6 @@ from numpy.typing import NDArray
 
 from quadwalk.animation import Animation
 from quadwalk.body.skeleton import LEGS
-from quadwalk.body.torso import steady_lean
 from quadwalk.constants import G
 from quadwalk.errors import InputError
 from quadwalk.path.graph import PathGraph, candidate_tangents
@@ -364,6 +363,8 @@ def plot_speed(anim: Animation, ax: Axes | None = None) -> Axes:
 
 def plot_lean(anim: Animation, axes: tuple[Axes, Axes] | None = None) -> tuple[Axes, Axes]:
     """Lean angle and curvature along ``s``, with eq. 5, atan(V² κ / g), overlaid."""
+    from quadwalk.body.torso import steady_lean  # imports scipy.signal: only when drawn
+
     if axes is None:
         fig, _ = new_figure((11.0, 6.0))
         fig.clear()
