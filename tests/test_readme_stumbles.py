@@ -218,3 +218,13 @@ def test_loops_from_the_wrong_first_sense_are_named_with_the_fix(
     assert f"warning: {warning}" in capsys.readouterr().out.splitlines()
     assert main(["path", str(f), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["warnings"] == [warning]
+
+
+def test_walking_a_looping_graph_warns_on_stderr(
+    tmp_path: FilePath, capsys: pytest.CaptureFixture[str]
+) -> None:
+    f = tmp_path / "square.json"
+    f.write_text(json.dumps(SQUARE))
+    assert main(["walk", str(f), "-o", str(tmp_path / "w.npz"), "--fps", "20"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("warning: A1 270°") and "'ccw'" in err[0]

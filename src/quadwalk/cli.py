@@ -207,6 +207,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
         f"wrote {out}: {anim.n_frames} frames at {anim.fps:g} fps, "
         f"{anim.time[-1]:.2f} s, {anim.s[-1] - anim.s[0]:.2f} m, gait {anim.gait}"
     )
+    for w in sense_warnings(graph, path):
+        print(f"warning: {w}", file=sys.stderr)
     return 0
 
 
