@@ -267,12 +267,15 @@ def render_videos(
     """Render several videos of ``anim`` in one pass over the frames.
 
     ``on_frame(done, total)`` is called after each rendered frame (for a
-    progress display elsewhere than a terminal, such as the editor's).
+    progress display of one's own, such as the editor's); ``progress`` shows
+    :class:`Progress` on stderr.
 
     Frames are rendered once, at the first spec's size and the highest frame
     rate asked for; the other outputs get them downscaled (box filter, which
     also antialiases) at their own rates. Sizes must share one aspect ratio.
-    Each file appears only when complete (all are written atomically).
+    A GIF's palette comes from :data:`PALETTE_SAMPLES` frames spread over it,
+    rendered first. Each file appears only when complete (all are written
+    atomically).
     """
     if not specs:
         return []
