@@ -14,11 +14,11 @@ import numpy as np
 from quadwalk.animation import Animation
 from quadwalk.body.skeleton import LEGS, dog_skeleton
 from quadwalk.body.transforms import quaternions_from_matrices, rot_x, rot_y, rot_z
+from quadwalk.constants import G
 from quadwalk.path import build_path, load_path_graph
 
 ROOT = FilePath(__file__).resolve().parents[1]
 FIG2 = ROOT / "examples" / "fig2.json"
-G = 9.81
 
 
 def synthetic_animation(

@@ -8,11 +8,11 @@ from pathlib import Path as FilePath
 
 import numpy as np
 
+from quadwalk.constants import G
 from quadwalk.path import CCW, PathGraph, load_path_graph
 
 EXAMPLES = FilePath(__file__).resolve().parents[1] / "examples"
 
-G = 9.81
 HIP = 0.37  # standing hip height of the size-1 dog, m (stride-length formula)
 COEF = {"walk": 2.3, "trot": 1.9, "pace": 2.3}  # Alexander & Jayes lambda/h coefficient
 
