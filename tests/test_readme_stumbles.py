@@ -228,3 +228,17 @@ def test_walking_a_looping_graph_warns_on_stderr(
     assert main(["walk", str(f), "-o", str(tmp_path / "w.npz"), "--fps", "20"]) == 0
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith("warning: A1 270°") and "'ccw'" in err[0]
+
+
+def test_the_walked_path_is_built_once_from_the_animation(fig2_lap: Animation) -> None:
+    """One of each: metrics, glTF, renderer and plots read ``Animation.path``."""
+    import dataclasses
+
+    from quadwalk.metrics import path_of
+
+    path = fig2_lap.path
+    assert path is fig2_lap.path and path_of(fig2_lap) is path
+    assert fig2_lap.path_graph == load_path_graph(ROOT / "examples" / "fig2.json")
+    assert math.isclose(path.total_length, 62.571, abs_tol=1e-3)
+    bare = dataclasses.replace(fig2_lap, path_json="")
+    assert bare.path is None and bare.path_graph is None

@@ -47,7 +47,9 @@ name                shape, dtype    meaning
 ==================  ==============  =========================================
 
 Local rotations are stored as float32 (they are most of the memory); world
-positions are computed from them in float64.
+positions are computed from them in float64. The walked path is
+:attr:`Animation.path` (and its graph :attr:`Animation.path_graph`), built
+from ``path_json`` once: every reader downstream uses that one.
 """
 
 from __future__ import annotations
