@@ -242,3 +242,20 @@ def test_the_walked_path_is_built_once_from_the_animation(fig2_lap: Animation) -
     assert math.isclose(path.total_length, 62.571, abs_tol=1e-3)
     bare = dataclasses.replace(fig2_lap, path_json="")
     assert bare.path is None and bare.path_graph is None
+
+
+def test_render_seconds_cuts_a_gif_short(
+    fig2_lap: Animation, tmp_path: FilePath, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from PIL import Image
+
+    from quadwalk.animation import save_animation
+
+    npz = tmp_path / "walk.npz"
+    save_animation(fig2_lap, npz)
+    out = tmp_path / "walk.gif"
+    assert main(["render", str(npz), "-o", str(out), "--seconds", "1", "--size", "160x90"]) == 0
+    with Image.open(out) as im:
+        assert im.size == (160, 90) and im.n_frames == 16  # 0 .. 1 s at 15 fps
+    assert main(["render", str(npz), "-o", str(tmp_path / "x.gif"), "--seconds", "0"]) == 2
+    assert "--seconds must be a number > 0, got 0" in capsys.readouterr().err

@@ -289,8 +289,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     size = None if args.size is None else parse_size(args.size)
     if args.fps is not None:
         check_video_fps(args.fps)
+    if args.seconds is not None and not (np.isfinite(args.seconds) and args.seconds > 0):
+        raise InputError(f"--seconds must be a number > 0, got {args.seconds:g}")
     anim = load_render_input(args.file, args.fps, cli_budget(args))
-    r = render_file(anim, out, size=size, camera=args.camera, fps=args.fps, frame=args.frame)
+    r = render_file(anim, out, size=size, camera=args.camera, fps=args.fps, frame=args.frame,
+                    seconds=args.seconds)  # fmt: skip
     print(
         f"wrote {out}: {r.frames} frame{'s' if r.frames != 1 else ''} {r.size[0]}x{r.size[1]}"
         f"{f' at {r.fps:g} fps' if r.frames > 1 else ''}, {args.camera} camera, "
@@ -510,6 +513,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--size", help="WxH pixels (default 1280x720; a GIF 640x360)")
     v.add_argument("--fps", type=float, help="video frame rate (default 30 MP4, 15 GIF)")
     v.add_argument("--frame", type=int, help="PNG: animation frame (default the middle)")
+    v.add_argument(
+        "--seconds", type=float, help="video: only the first SECONDS of the walk (default all)"
+    )
     v.set_defaults(func=cmd_render)
 
     pl = sub.add_parser(

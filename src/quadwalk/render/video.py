@@ -356,6 +356,7 @@ def render_video(
     progress: bool = True,
     crf: int = 21,
     on_frame: Callable[[int, int], None] | None = None,
+    seconds: float | None = None,
 ) -> RenderResult:
     """Render ``anim`` to an MP4 or GIF file (chosen by the extension of ``out``).
 
@@ -369,6 +370,7 @@ def render_video(
     progress : show a progress bar when stderr is a terminal.
     crf : x264 constant rate factor (lower is better quality, bigger file).
     on_frame : called as ``on_frame(done, total)`` after each frame.
+    seconds : only the first this many seconds of the animation (default all).
     """
     out = FilePath(out)
     ext = output_format(out)
@@ -376,7 +378,7 @@ def render_video(
         raise InputError(f"{out}: not a video format (use {', '.join(VIDEO_FORMATS)})")
     if fps is None:
         fps = min(DEFAULT_FPS[ext], anim.fps)
-    spec = VideoSpec(out, DEFAULT_SIZE[ext] if size is None else size, float(fps))
+    spec = VideoSpec(out, DEFAULT_SIZE[ext] if size is None else size, float(fps), seconds)
     return render_videos(
         anim, [spec], camera=camera, progress=progress, crf=crf, on_frame=on_frame
     )[0]
@@ -416,14 +418,19 @@ def render_file(
     fps: float | None = None,
     frame: int | None = None,
     progress: bool = True,
+    seconds: float | None = None,
 ) -> RenderResult:
-    """Render to ``out`` by its extension: ``.mp4``/``.gif`` video or a ``.png`` still
-    (``frame``, default the middle of the animation); ``size`` default
-    :data:`DEFAULT_SIZE` of the format."""
+    """Render to ``out`` by its extension: ``.mp4``/``.gif`` video (the first
+    ``seconds``, default all) or a ``.png`` still (``frame``, default the middle
+    of the animation); ``size`` default :data:`DEFAULT_SIZE` of the format."""
     ext = output_format(out)
     if ext == ".png":
+        if seconds is not None:
+            raise InputError("--seconds applies to video output only")
         k = anim.n_frames // 2 if frame is None else int(frame)
         return render_still(anim, out, frame=k, size=size, camera=camera)
     if frame is not None:
         raise InputError("--frame applies to .png output only")
-    return render_video(anim, out, size=size, camera=camera, fps=fps, progress=progress)
+    return render_video(
+        anim, out, size=size, camera=camera, fps=fps, progress=progress, seconds=seconds
+    )
