@@ -152,34 +152,13 @@ def test_bad_input_is_one_line_exit_2(capsys, argv, message) -> None:
 
 def test_goal_inside_an_obstacle_names_it(tmp_path, capsys) -> None:
     obs = tmp_path / "obs.json"
+    argv = ["--start", "0,0,0", "--goal", "5,0.2,0", "--min-radius", "0.5", "--obstacles", str(obs)]
     obs.write_text('[{"center": [9, 9], "radius": 1}, {"center": [5, 0], "radius": 0.5}]')
-    code, _, err = run(
-        capsys,
-        "route",
-        "--start",
-        "0,0,0",
-        "--goal",
-        "5,0.2,0",
-        "--min-radius",
-        "0.5",
-        "--obstacles",
-        str(obs),
-    )
+    code, _, err = run(capsys, "route", *argv)
     assert code == 2
     assert "goal (5, 0.2) is inside obstacle 2" in err
     obs.write_text('[{"center": [9, 9], "radius": 1},')
-    code, _, err = run(
-        capsys,
-        "route",
-        "--start",
-        "0,0,0",
-        "--goal",
-        "5,0.2,0",
-        "--min-radius",
-        "0.5",
-        "--obstacles",
-        str(obs),
-    )
+    code, _, err = run(capsys, "route", *argv)
     assert code == 2 and "malformed JSON at line 1" in err
 
 
