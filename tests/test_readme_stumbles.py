@@ -5,7 +5,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import select
 import subprocess
 import sys
 from pathlib import Path as FilePath
@@ -177,20 +176,29 @@ def test_short_renders_stay_quiet_in_a_log_and_a_terminal_gets_an_estimate() -> 
     assert "about 2 min 55 s left" in term.getvalue() and term.getvalue().endswith("\n")
 
 
-def test_the_demo_says_each_step_at_once_into_a_pipe() -> None:
-    """Stumble 4: print() into a pipe is held back until the demo ends; the demo's
-    lines are flushed as they are said."""
-    code = "import sys, time\nfrom quadwalk.demo import say\nsay('walking'); time.sleep(60)\n"
+def test_the_demo_says_each_step_at_once_into_a_pipe(tmp_path: FilePath) -> None:
+    """Stumble 4: print() into a pipe was held back until the demo ended. The
+    README's short demo (0.1 lap, small videos) in a process whose stdout is a
+    pipe: its first line arrives while it still works."""
+    from test_readme_commands import SHORT_DEMO
+
     proc = subprocess.Popen(
-        [sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, cwd=ROOT
-    )
+        [sys.executable, "-c", SHORT_DEMO], cwd=tmp_path, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
     try:
         assert proc.stdout is not None
-        ready, _, _ = select.select([proc.stdout], [], [], 30.0)
-        assert ready and proc.stdout.readline() == "walking\n"
+        first = proc.stdout.readline()
+        assert first.startswith("walking one lap of Fig. 2 into quadwalk-demo/")
+        assert proc.poll() is None  # said at once, not at the end
+        rest = proc.stdout.read().splitlines()
     finally:
-        proc.kill()
+        if proc.poll() is None:
+            proc.kill()
         proc.wait()
+    assert proc.returncode == 0
+    assert any(line.startswith("rendering fig2.mp4") for line in rest)
+    assert rest[-1].startswith("demo finished in")
 
 
 SQUARE = {
