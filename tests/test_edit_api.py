@@ -395,8 +395,13 @@ def test_a_walk_error_names_the_arc_and_its_circle(client: TestClient) -> None:
 
 
 def test_error_body_of_line_labels() -> None:
-    b = error_body("speed 1.6 m/s on L14 is too fast for a walk of this dog")
+    # From the error's data (the segment and its tangent), not from its text.
+    path = build_path(path_graph_from_dict(fig2()))
+    j = path.labels.index("L14")
+    e = InputError("speed 1.6 m/s on L14 is too fast for a walk of this dog", objects=path.refs(j))
+    b = error_body(e)
     assert b["segments"] == ["L14"] and b["tangents"] == [6] and b["circles"] == []
+    assert error_body(str(e))["segments"] == []  # plain text names nothing
 
 
 # ------------------------------------------------------------------ laps, BVH

@@ -432,11 +432,12 @@ def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
         # Name the speed asked for, not the one the dog had reached when
         # speeding up from a standing start.
         V = float(plan.asked_speed[f])
-        label = plan.path.labels[int(plan.segment[f])]
+        seg = int(plan.segment[f])
         raise ReachError(
-            f"speed {V:.3g} m/s on {label} is too fast for a {gait.name} of this dog "
-            f"(size {size:g}): {need}; its fastest {gait.name} is {v_max:.2g} m/s"
-        )
+            f"speed {V:.3g} m/s on {plan.path.labels[seg]} is too fast for a {gait.name} of this "
+            f"dog (size {size:g}): {need}; its fastest {gait.name} is {v_max:.2g} m/s",
+            field="speed", objects=plan.path.refs(seg),
+        )  # fmt: skip
     # Fast enough for a straight line: blame the tightest arc near the frame.
     near = plan.path.evaluate(plan.timeline.s[f] + np.linspace(-size, size, 101)).segment
     j = int(near[np.argmax(np.abs(plan.path.curvature[near]))])
@@ -444,8 +445,8 @@ def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
     raise ReachError(
         f"radius {plan.path.radius[j]:.3g} m on {plan.path.labels[j]} is below this dog's "
         f"minimum turning radius {r_min:.2g} m at {V:.3g} m/s ({gait.name}, size {size:g}): "
-        f"{need}"
-    )
+        f"{need}", objects=plan.path.refs(j),
+    )  # fmt: skip
 
 
 def spine_bend(plan: Plan) -> NDArray[np.float64]:
@@ -750,7 +751,7 @@ def walk_many(dogs: Sequence[dict[str, Any]], *, budget: Budget | None = None) -
                 budget=budget,
             )
         except InputError as e:
-            raise type(e)(f"dog {i + 1}: {e}" if len(dogs) > 1 else str(e)) from None
+            raise (e.prefixed(f"dog {i + 1}: ") if len(dogs) > 1 else e) from None
         specs.append((g, path, spec))
     if len(specs) > 1:
         budget.check(
@@ -765,7 +766,7 @@ def walk_many(dogs: Sequence[dict[str, Any]], *, budget: Budget | None = None) -
         try:
             plans.append(plan_walk(path, spec, g if isinstance(g, PathGraph) else None))
         except InputError as e:
-            raise type(e)(f"dog {i + 1}: {e}" if len(dogs) > 1 else str(e)) from None
+            raise (e.prefixed(f"dog {i + 1}: ") if len(dogs) > 1 else e) from None
     # Reach is checked on the same batch pose that generates the motion, and
     # nothing is returned when any dog fails it.
     Qs, ratios = _pose(plans)
@@ -773,5 +774,5 @@ def walk_many(dogs: Sequence[dict[str, Any]], *, budget: Budget | None = None) -
         try:
             check_reach(plan, ratio)
         except ReachError as e:
-            raise ReachError(f"dog {i + 1}: {e}" if len(dogs) > 1 else str(e)) from None
+            raise (e.prefixed(f"dog {i + 1}: ") if len(dogs) > 1 else e) from None
     return [_animation(p, Q, {"size": p.skeleton.size}) for p, Q in zip(plans, Qs, strict=True)]

@@ -34,7 +34,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path as FilePath
 
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name
 
 ENV_FRAMES = "QUADWALK_MAX_FRAMES"
 ENV_MEMORY = "QUADWALK_MAX_MEMORY"
@@ -143,18 +143,18 @@ def resolve(budget: Budget | None) -> Budget:
     return Budget.from_env() if budget is None else budget
 
 
-def parse_frames(text: str, name: str = "--max-frames") -> float:
+def parse_frames(text: str, name: str | Name = "--max-frames") -> float:
     """A frame count such as ``2000000`` or ``2e6``; an InputError names ``name``."""
     try:
         v = float(text)
     except ValueError:
         v = math.nan
     if not (v >= 1 and math.isfinite(v)):
-        raise InputError(f"{name} must be a number of frames >= 1 like 2e6, got {text!r}")
+        raise InputError(name, f" must be a number of frames >= 1 like 2e6, got {text!r}")
     return v
 
 
-def parse_memory(text: str, name: str = "--max-memory") -> float:
+def parse_memory(text: str, name: str | Name = "--max-memory") -> float:
     """Bytes from ``2G``, ``500M``, ``1.5GB``, ``4GiB`` or ``2e9``."""
     m = _MEMORY.fullmatch(str(text))
     v = math.nan
@@ -167,7 +167,7 @@ def parse_memory(text: str, name: str = "--max-memory") -> float:
         with contextlib.suppress(ValueError):  # "1.2.3"
             v = float(m.group(1)) * scale
     if not (v > 0 and math.isfinite(v)):
-        raise InputError(f"{name} must be a size in bytes like 2G or 500M, got {text!r}")
+        raise InputError(name, f" must be a size in bytes like 2G or 500M, got {text!r}")
     return v
 
 

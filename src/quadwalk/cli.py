@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from quadwalk.budget import CLI_HINT, Budget, parse_frames, parse_memory
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name
 from quadwalk.gait.patterns import GAITS
 from quadwalk.path import Path, PathGraph, build_path, load_path_graph
 from quadwalk.path.graph import SENSE_NAMES
@@ -38,7 +38,7 @@ def read_path_file(file: FilePath) -> tuple[PathGraph, Path]:
     try:
         return graph, build_path(graph)
     except InputError as e:
-        raise InputError(f"{file}: {e}") from None
+        raise e.prefixed(f"{file}: ") from None
 
 
 def path_summary(graph: PathGraph, path: Path) -> str:
@@ -316,7 +316,9 @@ def cmd_route(args: argparse.Namespace) -> int:
     for name in ("half_width", "clearance"):
         v = getattr(args, name)
         if not (np.isfinite(v) and v >= 0):
-            raise InputError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
+            raise InputError(
+                Name(name, f"--{name.replace('_', '-')}"), f" must be a finite number >= 0, got {v}"
+            )
     obstacles = load_obstacles(args.obstacles) if args.obstacles else None
     plan = plan_route(
         start,
@@ -545,9 +547,9 @@ def _option(parse: Any) -> Any:
 
     def convert(text: str) -> Any:
         try:
-            return parse(text, "value")
+            return parse(text, Name("value", "the value"))
         except InputError as e:
-            raise argparse.ArgumentTypeError(str(e).removeprefix("value ")) from None
+            raise argparse.ArgumentTypeError(str(e)) from None
 
     return convert
 

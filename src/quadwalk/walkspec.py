@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from quadwalk.body.skeleton import dog_skeleton
 from quadwalk.budget import Budget, resolve, walk_memory
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name
 from quadwalk.gait.patterns import AUTO, GAITS, Gait, get_gait, stride_length
 from quadwalk.gait.schedule import SpeedProfile, speed_profile
 from quadwalk.gait.select import AUTO_GAITS, check_gait_range
@@ -89,11 +89,11 @@ class WalkSpec:
     detail: str  # duration, distance and frame rate, for a refusal
 
 
-def positive(name: str, value: Any) -> float:
+def positive(name: str | Name, value: Any) -> float:
     """A finite number > 0, or an InputError naming the parameter."""
     ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
     if not ok or not np.isfinite(value) or value <= 0:
-        raise InputError(f"{name} must be a positive number, got {value!r}")
+        raise InputError(name, f" must be a positive number, got {value!r}")
     return float(value)
 
 
@@ -130,9 +130,9 @@ def longest_stride(gait: Gait | str, speed: Any, hip_height: float) -> NDArray[n
     return stride_length(gait, speed, hip_height)  # type: ignore[arg-type]
 
 
-def _in_range(name: str, value: float, lo: float, hi: float, what: str) -> None:
+def _in_range(name: Name, value: float, lo: float, hi: float, what: str) -> None:
     if not lo <= value <= hi:
-        raise InputError(f"{name} must be {lo:g}..{hi:g} {what}, got {value:g}")
+        raise InputError(name, f" must be {lo:g}..{hi:g} {what}, got {value:g}")
 
 
 def walk_spec(
@@ -172,31 +172,36 @@ def walk_spec(
     """
     label = {k: k for k in ("speed", "gait", "fps", "laps", "size")} | {"path": "the path"}
     label |= dict(names or {})
+    name = {k: Name(k, text) for k, text in label.items()}  # the fields, as messages word them
     g: Gait | str = AUTO if gait == AUTO else get_gait(gait)
-    fps = positive(label["fps"], fps)
-    _in_range(label["fps"], fps, *FPS_RANGE, "frames per second")
-    laps = positive(label["laps"], laps)
-    size = positive(label["size"], size)
-    _in_range(label["size"], size, *SIZE_RANGE, "(1 = Labrador)")
+    fps = positive(name["fps"], fps)
+    _in_range(name["fps"], fps, *FPS_RANGE, "frames per second")
+    laps = positive(name["laps"], laps)
+    size = positive(name["size"], size)
+    _in_range(name["size"], size, *SIZE_RANGE, "(1 = Labrador)")
     budget = resolve(budget)
     if not path.closed and laps != 1:
-        raise InputError("laps apply to closed path graphs only")
+        raise InputError("laps apply to closed path graphs only", field="laps")
     distance = path.total_length * (laps if path.closed else 1.0)
     if distance <= 0:
         raise InputError("the path has zero length")
     if not np.isfinite(distance):
-        raise InputError(f"{label['laps']} {laps:g}: the walk would be {distance:g} m long")
+        raise InputError(name["laps"], f" {laps:g}: the walk would be {distance:g} m long")
     V = speed_profile(speed)
     hip_h = HIP_HEIGHT * size
     probe = np.asarray(V(np.linspace(0.0, distance, _PROBE)), dtype=float)
     if not np.all(np.isfinite(probe)) or np.any(probe <= 0):
-        raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
+        raise InputError(
+            "speed must be a positive, finite number of m/s everywhere on the path", field="speed"
+        )
     if isinstance(g, Gait):
         check_gait_range(g, probe, hip_h)
     if start_stop is None:
         start_stop = not path.closed
     if start_stop and path.closed:
-        raise InputError("a standing start and stop applies to open path graphs only")
+        raise InputError(
+            "a standing start and stop applies to open path graphs only", field="start_stop"
+        )
     body = V
     lead = 0.0
     if start_stop:
@@ -208,7 +213,7 @@ def walk_spec(
         lead = float(stride_length(GAITS["walk"] if g == AUTO else g, v0, hip_h))
     if refuse_too_fast:
         _refuse_too_fast(path, g, size, distance, body)
-    _check_acceleration(V, distance, label["speed"])
+    _check_acceleration(V, distance, name["speed"])
     lam_max = float(longest_stride(g, probe.max(), hip_h))
     pad = 2.0 * lam_max + 1.5 * size
     grid_step = GRID_STEP * size
@@ -245,7 +250,7 @@ def walk_spec(
     )
 
 
-def _check_acceleration(V: Callable[[np.ndarray], np.ndarray], distance: float, name: str) -> None:
+def _check_acceleration(V: Callable[[np.ndarray], np.ndarray], distance: float, name: Name) -> None:
     """A profile asking more acceleration than a dog has is refused, naming its knots
     (or, for a function, where)."""
     if isinstance(V, SpeedProfile):
@@ -257,9 +262,9 @@ def _check_acceleration(V: Callable[[np.ndarray], np.ndarray], distance: float, 
     k = int(np.argmax(a))
     if a[k] > MAX_ACCELERATION * 1.001:
         raise InputError(
-            f"{name}: at {s[k]:.3g} m the dog would change speed at {a[k]:.3g} m/s²; a dog "
+            name, f": at {s[k]:.3g} m the dog would change speed at {a[k]:.3g} m/s²; a dog "
             f"manages at most {MAX_ACCELERATION:.3g} m/s² (0.6 g, Williams et al. 2009)"
-        )
+        )  # fmt: skip
 
 
 def walk_duration(V: Callable[[np.ndarray], np.ndarray], first: float, last: float) -> float:
@@ -270,7 +275,9 @@ def walk_duration(V: Callable[[np.ndarray], np.ndarray], first: float, last: flo
     mid = 0.5 * (edges[1:] + edges[:-1])
     v_mid = np.asarray(V(np.clip(mid, first, last)), dtype=float)
     if v_mid.shape != mid.shape or not np.all(np.isfinite(v_mid)) or np.any(v_mid <= 0):
-        raise InputError("speed must be a positive, finite number of m/s everywhere on the path")
+        raise InputError(
+            "speed must be a positive, finite number of m/s everywhere on the path", field="speed"
+        )
     return float(np.sum(np.diff(edges) / v_mid))
 
 
@@ -307,7 +314,9 @@ def _refuse_too_fast(
     name = AUTO_GAITS[-1] if g == AUTO else gait_name(g)
     raise ReachError(
         f"speed {v[k]:.3g} m/s on {path.labels[seg]} is too fast for a {name} of this dog "
-        f"(size {size:g}): its fastest {name} is {top:.2g} m/s"
+        f"(size {size:g}): its fastest {name} is {top:.2g} m/s",
+        field="speed",
+        objects=path.refs(seg),
     )
 
 

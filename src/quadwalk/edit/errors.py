@@ -2,12 +2,13 @@
 
 Every refusal, whatever raised it, answers ``{"error", "field", "circles",
 "tangents", "segments", "obstacles"}`` so that the page can mark in red what a
-message names.
+message names. They come from the error's data (:class:`quadwalk.errors.InputError`
+carries its field and the objects it names), never from its text.
 """
 
 from __future__ import annotations
 
-import re
+from typing import Any
 
 from quadwalk.errors import InputError
 
@@ -32,60 +33,42 @@ class GoneError(LookupError):
     """A thing that existed and was deleted on purpose (410), e.g. a fetched video."""
 
 
-_CIRCLE_FIELD = re.compile(r"^C(\d+): (center|radius|sense)\b")
-_LIST_FIELD = re.compile(r"^'?(tangents|points|speed)\[(\d+)\]")
-_TOP_FIELD = re.compile(
-    r"^'?(circles|tangents|closed|first_sense|start_angle|end_angle|name|speed|gait|size|laps"
-    r"|graph|width|height|camera|points|min_radius|corners|start_heading|goal_heading|obstacles"
-    r"|margin)'?\b"
-)
+def error_body(error: InputError | str) -> dict[str, Any]:
+    """The API's answer to ``error``: its message and, from its data, what it names.
 
-
-#: build_path's message when a chosen tangent does not exist (it names both circles).
-_NO_TANGENT = re.compile(r"\bno (?:internal |external )?tangent between them\b")
-
-
-def error_body(message: str) -> dict:
-    """What ``message`` (one of the library's) names: field, circles, tangents, segments."""
-    circles = {int(m) for m in re.findall(r"\bC(\d+)\b", message)}
-    segments = list(dict.fromkeys(re.findall(r"\b([AL]\d+)\b", message)))
-    tangents: set[int] = set()
-    for label in segments:
-        k = int(label[1:])
-        if label[0] == "A":
-            circles.add((k + 1) // 2)  # A(2i-1) lies on C_i
-        elif k >= 2:
-            tangents.add(k // 2 - 1)  # L(2i) leaves C_i
-    field_name = None
-    if m := _CIRCLE_FIELD.match(message):
-        field_name = f"circles[{int(m[1]) - 1}].{m[2]}"
-    elif m := _LIST_FIELD.match(message):
-        field_name = f"{m[1]}[{m[2]}]"
-        if m[1] == "tangents":
-            tangents.add(int(m[2]))
-    elif m := re.match(r"^C(\d+):", message):
-        field_name = f"circles[{int(m[1]) - 1}]"
-    elif m := _TOP_FIELD.match(message):
-        field_name = m[1]
-    elif m := re.match(r"^(?:unknown|missing) field '(\w+)'", message):
-        field_name = m[1]
-    elif m := re.search(r"\bpoints\[(\d+)\]", message):
-        field_name = f"points[{m[1]}]"
-    elif m := re.match(r"^obstacle (\d+):", message):
-        field_name = f"obstacles[{int(m[1]) - 1}]"
-    if _NO_TANGENT.search(message) and len(circles) == 2:
-        # Only consecutive circles have a tangent: Ci -> Ci+1 is tangents[i-1], and the
-        # pair C1, Cn is the one closing the loop, tangents[n-1].
-        a, b = sorted(circles)
-        tangents.add(a - 1 if b == a + 1 else b - 1)
+    ``field`` is the field at fault in the API's words (a JSON path such as
+    ``"circles[2].radius"``), ``circles`` and ``obstacles`` are 1-based as the
+    messages number them (C3 is 3), ``tangents`` 0-based into the graph's
+    ``tangents``, ``segments`` the paper's labels. Plain text (an HTTP error)
+    names nothing.
+    """
+    if not isinstance(error, InputError):
+        return {"error": str(error), "field": None} | {k: [] for k in _KINDS.values()}
+    named: dict[str, list[Any]] = {k: [] for k in _KINDS.values()}
+    for ref in error.objects:
+        key = _KINDS.get(ref.kind)
+        if key is None:  # a point: the field says which
+            continue
+        v: Any = ref.label if ref.kind == "segment" else ref.index + (ref.kind != "tangent")
+        if v not in named[key]:
+            named[key].append(v)
     return {
-        "error": message,
-        "field": field_name,
-        "circles": sorted(circles),
-        "tangents": sorted(tangents),
-        "segments": segments,
-        "obstacles": sorted({int(k) for k in re.findall(r"\bobstacle (\d+)\b", message)}),
+        "error": error.text(),
+        "field": error.field_path(),
+        "circles": sorted(named["circles"]),
+        "tangents": sorted(named["tangents"]),
+        "segments": named["segments"],
+        "obstacles": sorted(named["obstacles"]),
     }
+
+
+#: Ref kinds as the error body's lists.
+_KINDS = {
+    "circle": "circles",
+    "tangent": "tangents",
+    "segment": "segments",
+    "obstacle": "obstacles",
+}
 
 
 __all__ = ["BodyTooLargeError", "BusyError", "GoneError", "InputError", "error_body"]

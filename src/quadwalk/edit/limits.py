@@ -9,6 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from quadwalk.gait.patterns import AUTO
+from quadwalk.gait.patterns import GAITS as GAIT_PATTERNS
+from quadwalk.render.gl import CAMERAS as RENDER_CAMERAS
+
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8000
 #: Largest request body accepted, bytes (a graph of a few hundred circles fits easily).
@@ -37,12 +41,21 @@ SHUTDOWN_GRACE_SECONDS = 1.0
 MAX_OBSTACLES = 200
 #: Most points of one route request.
 MAX_ROUTE_POINTS = 50
-GAITS = ("auto", "walk", "trot", "pace", "canter", "gallop", "transverse-gallop")
+#: Gaits a walk request may name: the library's, and "auto".
+GAITS = (AUTO, *GAIT_PATTERNS)
 #: Speeds a walk request may ask, m/s (the gaits' own limits refuse more within it).
 SPEED_RANGE = (0.05, 10.0)
+#: Dog sizes the editor walks (within the library's SIZE_RANGE: the page's scale).
+DOG_SIZES = (0.2, 5.0)
+#: Laps of a closed graph a walk request may ask.
+LAPS_RANGE = (0.05, 50.0)
 #: Most knots of a speed profile.
 MAX_SPEED_KNOTS = 50
-CAMERAS = ("follow", "chase", "top", "fixed")
+#: Cameras a render request may name: the renderer's.
+CAMERAS = RENDER_CAMERAS
+#: Video sizes a render request may ask, pixels (even numbers: MP4).
+WIDTH_RANGE = (64, 1920)
+HEIGHT_RANGE = (64, 1080)
 EXAMPLES = ("fig2", "figure8", "open")
 WALK_FIELDS = ("graph", "speed", "gait", "size", "laps")  # speed: m/s or [[s, V], ...]
 RENDER_FIELDS = (*WALK_FIELDS, "width", "height", "camera")

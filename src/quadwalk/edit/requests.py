@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import threading
 from dataclasses import dataclass
 from typing import Any
@@ -21,7 +20,10 @@ from starlette.requests import Request
 from quadwalk.edit.errors import BodyTooLargeError
 from quadwalk.edit.limits import (
     CAMERAS,
+    DOG_SIZES,
     GAITS,
+    HEIGHT_RANGE,
+    LAPS_RANGE,
     MAX_CIRCLES,
     MAX_OBSTACLES,
     MAX_RENDER_SECONDS,
@@ -33,33 +35,32 @@ from quadwalk.edit.limits import (
     SPEED_RANGE,
     WALK_FIELDS,
     WALK_FPS,
+    WIDTH_RANGE,
 )
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name, Ref, Words, field_name
+from quadwalk.validate import number, shown
 
 
-def shown(v: Any) -> str:
-    """``v`` for a message, short whatever it is (a 400-digit integer is not printed)."""
-    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**15:
-        return f"an integer of {len(str(abs(v)))} digits"
-    text = json.dumps(v)
-    return text if len(text) <= 40 else text[:37] + "..."
+def field(*key: str | int) -> Name:
+    """The request field ``key`` as the API's messages name it: ``'points[1]'``."""
+    return Name(key, repr(field_name(key)))
 
 
-def number_field(value: Any, key: str, lo: float, hi: float) -> float:
-    """``value`` as a float in ``[lo, hi]``, or an InputError naming ``key``.
+def number_field(value: Any, key: Name | str, lo: float, hi: float) -> float:
+    """``value`` as a float in ``[lo, hi]``, or an InputError naming ``key``
+    (:func:`quadwalk.validate.number`: booleans, strings, non-finite values and
+    integers of any size are refused without converting them first)."""
+    return number(value, key if isinstance(key, Name) else field(key), lo, hi)
 
-    Booleans, strings, non-finite values and integers of any size outside the
-    range are refused without converting them first (``float(10**400)``
-    overflows).
-    """
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    if ok and isinstance(value, int) and not -1e300 < value < 1e300:  # compared as ints
-        ok = False
-    if not ok or not math.isfinite(value):
-        raise InputError(f"{key!r} must be a number between {lo:g} and {hi:g}, got {shown(value)}")
-    if not lo <= value <= hi:
-        raise InputError(f"{key!r} must be between {lo:g} and {hi:g}, got {float(value):g}")
-    return float(value)
+
+#: How the API calls a route planner's fields (``via`` k is ``points[k]``), for
+#: a request of ``n`` points.
+def route_words(n: int) -> Words:
+    return {
+        "start": "points[0]", "goal": f"points[{n - 1}]", "via": "points[{}]",
+        "poses": "the points", "min_radius": "min_radius", "margin": "margin",
+        "obstacles": "obstacles", "corners": "corners",
+    }  # fmt: skip
 
 
 async def read_json(request: Request, limit: int) -> Any:
@@ -130,7 +131,7 @@ def path_info(doc: Any) -> dict[str, Any]:
 def _choice(req: dict[str, Any], key: str, default: str, options: tuple[str, ...]) -> str:
     v = req.get(key, default)
     if not isinstance(v, str) or v not in options:
-        raise InputError(f"{key!r} must be one of {', '.join(options)}, got {shown(v)}")
+        raise InputError(field(key), f" must be one of {', '.join(options)}, got {shown(v)}")
     return v
 
 
@@ -171,17 +172,20 @@ def speed_field(value: Any) -> float | tuple[tuple[float, float], ...]:
         return number_field(value, "speed", *SPEED_RANGE)
     if not 2 <= len(value) <= MAX_SPEED_KNOTS:
         raise InputError(
-            f"'speed' as a profile needs 2 to {MAX_SPEED_KNOTS} knots [s, V], got {len(value)}"
-        )
+            field("speed"), f" as a profile needs 2 to {MAX_SPEED_KNOTS} knots [s, V], "
+            f"got {len(value)}"
+        )  # fmt: skip
     knots = []
     for i, k in enumerate(value):
         if not isinstance(k, list) or len(k) != 2:
-            raise InputError(f"speed[{i}] must be [s, V] (metres, m/s), got {shown(k)}")
-        s = number_field(k[0], f"speed[{i}]", 0.0, 1e6)
-        v = number_field(k[1], f"speed[{i}]", *SPEED_RANGE)
+            raise InputError(
+                f"speed[{i}] must be [s, V] (metres, m/s), got {shown(k)}", field=("speed", i)
+            )
+        s = number_field(k[0], field("speed", i), 0.0, 1e6)
+        v = number_field(k[1], field("speed", i), *SPEED_RANGE)
         if knots and s <= knots[-1][0]:
             raise InputError(f"speed[{i}]: knot positions must increase, got {s:g} m after "
-                             f"{knots[-1][0]:g} m")  # fmt: skip
+                             f"{knots[-1][0]:g} m", field=("speed", i))  # fmt: skip
         knots.append((s, v))
     return tuple(knots)
 
@@ -192,13 +196,15 @@ def walk_spec(req: Any, fields: tuple[str, ...] = WALK_FIELDS) -> WalkSpec:
         raise InputError('expected a JSON object {"graph": {...}, "speed", "gait", "size", "laps"}')
     unknown = sorted(set(req) - set(fields))
     if unknown:
-        raise InputError(f"unknown field {unknown[0]!r} (known: {', '.join(sorted(fields))})")
+        raise InputError(
+            f"unknown field {unknown[0]!r} (known: {', '.join(sorted(fields))})", field=unknown[0]
+        )
     if "graph" not in req:
-        raise InputError("missing field 'graph' (the path graph document)")
+        raise InputError("missing field 'graph' (the path graph document)", field="graph")
     graph, path = _path(req["graph"])
     speed = speed_field(req.get("speed", 1.0))
-    size = number_field(req.get("size", 1.0), "size", 0.2, 5.0)
-    laps = number_field(req.get("laps", 1.0), "laps", 0.05, 50.0)
+    size = number_field(req.get("size", 1.0), "size", *DOG_SIZES)
+    laps = number_field(req.get("laps", 1.0), "laps", *LAPS_RANGE)
     if not graph.closed:
         laps = 1.0  # an open path is walked once; the page may still send its laps control
     gait = _choice(req, "gait", "auto", GAITS)
@@ -245,22 +251,6 @@ def gait_segments(anim: Any) -> list[list[Any]]:
     return [[float(anim.time[i]), str(names[i])] for i in starts]
 
 
-def _api_words(message: str, n: int) -> str:
-    """A route planner's message, which names command-line options, in the API's field names."""
-    last = f"points[{n - 1}]"
-    msg = re.sub(r"--via #(\d+)|\bvia (\d+)\b", lambda m: f"points[{m[1] or m[2]}]", message)
-    msg = msg.replace("--start", "points[0]").replace("--goal", last)
-    msg = re.sub(r"^start\b", "points[0]", msg)
-    msg = re.sub(r"^goal\b", last, msg)
-    msg = msg.replace("from start to goal", f"from points[0] to {last}")
-    msg = msg.replace("from the start", "from points[0]")
-    msg = msg.replace("move start or goal", "move the points")
-    msg = msg.replace("--clearance or --half-width", "margin")
-    for flag in ("min-radius", "obstacles", "corners"):
-        msg = msg.replace(f"--{flag}", flag.replace("-", "_"))
-    return msg
-
-
 def route_doc(
     req: Any, *, cancel: threading.Event | None = None, deadline: float | None = None
 ) -> dict[str, Any]:
@@ -272,28 +262,37 @@ def route_doc(
         raise InputError('expected a JSON object {"points": [[x, y], ...], "min_radius", ...}')
     unknown = sorted(set(req) - set(ROUTE_FIELDS))
     if unknown:
-        raise InputError(f"unknown field {unknown[0]!r} (known: {', '.join(sorted(ROUTE_FIELDS))})")
+        raise InputError(
+            f"unknown field {unknown[0]!r} (known: {', '.join(sorted(ROUTE_FIELDS))})",
+            field=unknown[0],
+        )
     pts = req.get("points")
     if not isinstance(pts, list) or not 2 <= len(pts) <= MAX_ROUTE_POINTS:
         raise InputError(
-            f"'points' must be a list of 2 to {MAX_ROUTE_POINTS} points [x, y] "
+            field("points"), f" must be a list of 2 to {MAX_ROUTE_POINTS} points [x, y] "
             "(start, waypoints..., goal)"
-        )
+        )  # fmt: skip
     points = []
     for i, p in enumerate(pts):
         numbers = isinstance(p, list) and len(p) == 2
         numbers = numbers and all(isinstance(v, int | float) and not isinstance(v, bool) for v in p)
         if not numbers:
-            raise InputError(f"points[{i}] must be [x, y] in metres within 1e6, got {shown(p)}")
-        x, y = (number_field(v, f"points[{i}]", -1e6, 1e6) for v in p)
+            raise InputError(
+                f"points[{i}] must be [x, y] in metres within 1e6, got {shown(p)}",
+                field=("points", i), objects=(Ref("point", i),),
+            )  # fmt: skip
+        x, y = (number_field(v, field("points", i), -1e6, 1e6) for v in p)
         points.append((x, y))
     for i in range(1, len(points)):
         if points[i] == points[i - 1]:
-            raise InputError(f"points[{i}] repeats points[{i - 1}]: nothing to route between them")
+            raise InputError(
+                f"points[{i}] repeats points[{i - 1}]: nothing to route between them",
+                field=("points", i), objects=(Ref("point", i - 1), Ref("point", i)),
+            )  # fmt: skip
     radius = number_field(req.get("min_radius", 1.0), "min_radius", 1e-3, 100.0)
     corners = req.get("corners", False)
     if not isinstance(corners, bool):
-        raise InputError(f"'corners' must be true or false, got {json.dumps(corners)}")
+        raise InputError(field("corners"), f" must be true or false, got {shown(corners)}")
     headings = []
     for key, (a, b) in (("start_heading", points[:2]), ("goal_heading", points[-2:])):
         if req.get(key) is None:
@@ -317,8 +316,8 @@ def route_doc(
             start, goal, radius, via=points[1:-1], corners=corners, obstacles=obstacles,
             margin=margin, cancel=cancel, deadline=deadline,
         )  # fmt: skip
-    except InputError as e:  # the planner speaks the command line's words: speak the API's
-        raise InputError(_api_words(str(e), len(points))) from None
+    except InputError as e:  # the planner's names, in the API's words
+        raise e.reworded(route_words(len(points))) from None
     doc = path_graph_to_dict(plan.graph)
     return {
         "graph": doc,
@@ -348,10 +347,10 @@ def render_spec(req: Any) -> RenderSpec:
     spec = walk_spec(req, RENDER_FIELDS)
     width, height = (
         number_field(req.get(k, d), k, lo, hi)
-        for k, d, lo, hi in (("width", 640, 64, 1920), ("height", 360, 64, 1080))
+        for k, d, (lo, hi) in (("width", 640, WIDTH_RANGE), ("height", 360, HEIGHT_RANGE))
     )
     if not (width.is_integer() and height.is_integer()):
-        raise InputError("'width' and 'height' must be whole numbers of pixels")
+        raise InputError("'width' and 'height' must be whole numbers of pixels", field="width")
     if width % 2 or height % 2:
         raise InputError(f"MP4 needs an even 'width' and 'height', got {width:g}x{height:g}")
     camera = _choice(req, "camera", "follow", CAMERAS)

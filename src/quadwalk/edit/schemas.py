@@ -11,7 +11,15 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from quadwalk.edit.limits import MAX_CIRCLES
+from quadwalk.edit.limits import (
+    CAMERAS,
+    DOG_SIZES,
+    GAITS,
+    HEIGHT_RANGE,
+    LAPS_RANGE,
+    MAX_CIRCLES,
+    WIDTH_RANGE,
+)
 
 
 class CircleDoc(BaseModel):
@@ -50,19 +58,27 @@ class WalkRequest(BaseModel):
         description="m/s (0.05..10), or a profile [[s, V], ...]: arc length metres "
         "(increasing) and m/s, linear between 2 to 50 knots",
     )
-    gait: Literal["auto", "walk", "trot", "pace", "canter", "gallop", "transverse-gallop"] = Field(
+    gait: Literal[GAITS] = Field(  # type: ignore[valid-type]
         "auto", description="auto: chosen along the walk by speed (Froude number)"
     )
-    size: float = Field(1.0, ge=0.2, le=5.0, description="1 = Labrador, withers 0.57 m")
-    laps: float = Field(1.0, ge=0.05, le=50.0, description="closed graphs only; else ignored")
+    size: float = Field(
+        1.0, ge=DOG_SIZES[0], le=DOG_SIZES[1], description="1 = Labrador, withers 0.57 m"
+    )
+    laps: float = Field(
+        1.0, ge=LAPS_RANGE[0], le=LAPS_RANGE[1], description="closed graphs only; else ignored"
+    )
 
 
 class RenderRequest(WalkRequest):
     """A walk request and the video wanted."""
 
-    width: int = Field(640, ge=64, le=1920, multiple_of=2, description="pixels")
-    height: int = Field(360, ge=64, le=1080, multiple_of=2, description="pixels")
-    camera: Literal["follow", "chase", "top", "fixed"] = "follow"
+    width: int = Field(
+        640, ge=WIDTH_RANGE[0], le=WIDTH_RANGE[1], multiple_of=2, description="pixels"
+    )
+    height: int = Field(
+        360, ge=HEIGHT_RANGE[0], le=HEIGHT_RANGE[1], multiple_of=2, description="pixels"
+    )
+    camera: Literal[CAMERAS] = "follow"  # type: ignore[valid-type]
 
 
 class RouteRequest(BaseModel):

@@ -32,6 +32,7 @@ and removes the server's temporary folder.
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import json
 import logging
@@ -51,7 +52,7 @@ from pathlib import Path as FilePath
 from typing import Any
 
 import uvicorn
-from fastapi import FastAPI, Request
+from fastapi import APIRouter, FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.openapi.utils import get_openapi
@@ -112,6 +113,11 @@ def _example_doc(name: str) -> dict[str, Any]:
 
 def _plain(status: int, message: str, headers: dict[str, str] | None = None) -> JSONResponse:
     return JSONResponse(error_body(message), status_code=status, headers=headers)
+
+
+def _refusal(status: int, e: InputError) -> JSONResponse:
+    """An InputError's answer: its message and, as data, the field and objects it names."""
+    return JSONResponse(error_body(e), status_code=status)
 
 
 ERRORS: dict[int | str, dict[str, Any]] = {
@@ -178,6 +184,26 @@ def shutdown_app(app: FastAPI) -> None:
     shutil.rmtree(app.state.folder_path, ignore_errors=True)
 
 
+class _MeshCache:
+    """The dog's skin per size (60 ms to build), the last few kept; shared by request threads."""
+
+    def __init__(self, keep: int = 8) -> None:
+        self.keep = keep
+        self.meshes: OrderedDict[float, Any] = OrderedDict()  # dog size -> DogMesh
+        self.lock = threading.Lock()
+
+    def get(self, skeleton: Any, size: float) -> Any:
+        from quadwalk.export.mesh import dog_mesh
+
+        with self.lock:
+            mesh = self.meshes.get(size)
+            if mesh is None:
+                mesh = self.meshes[size] = dog_mesh(skeleton)
+                while len(self.meshes) > self.keep:
+                    self.meshes.popitem(last=False)
+            return mesh
+
+
 def create_app(
     initial: dict[str, Any] | None = None,
     *,
@@ -194,65 +220,82 @@ def create_app(
     limits = limits or ServerLimits()
     if max_body is not None:
         limits = ServerLimits(**{**limits.__dict__, "max_body": max_body})
-    max_body = limits.max_body
     policy = policy or AccessPolicy()
-    start = initial if initial is not None else _example_doc("fig2")
-    folder = FilePath(tempfile.mkdtemp(prefix="quadwalk-edit-"))
-    jobs = RenderJobs(
-        folder, max_queued=limits.max_queued_renders, max_disk=limits.max_render_disk,
-        keep_seconds=limits.render_keep_seconds, max_jobs=limits.max_jobs,
-    )  # fmt: skip
-    stopping = threading.Event()  # set when the server stops: running routes give up
-    meshes: OrderedDict[float, Any] = OrderedDict()  # dog size -> DogMesh (60 ms to build)
-    mesh_lock = threading.Lock()
-
-    @contextlib.asynccontextmanager
-    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        yield
-        shutdown_app(app)
-
     app = FastAPI(
         title="quadwalk editor API",
         version="1",
         summary="Validate path graphs, walk the dog along them, export and render the walk.",
-        lifespan=lifespan,
+        lifespan=_lifespan,
         docs_url=None,  # served below from the vendored Swagger UI: the docs work offline
         redoc_url=None,
     )
-    app.state.folder_path = folder
-    # An app that is never served (a test client without its lifespan) still cleans up.
-    weakref.finalize(app, shutil.rmtree, folder, True)
-    app.state.jobs = jobs
-    app.state.stopping = stopping
-    app.state.policy = policy
-    app.state.limits = limits
+    _set_state(app, initial, limits, policy)
     app.add_middleware(_ErrorsMiddleware)
     app.add_middleware(
         GuardMiddleware, policy=policy, json_paths=lambda path: path.startswith("/api/")
     )
+    app.openapi = functools.partial(_openapi, app)  # type: ignore[method-assign]
+    _add_error_handlers(app)
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    for router in (
+        pages_router(), examples_router(), path_router(), walk_router(), render_router(),
+        route_router(),
+    ):  # fmt: skip
+        app.include_router(router)
+    return app
 
-    def openapi() -> dict[str, Any]:
-        if app.openapi_schema is None:
-            schema = get_openapi(
-                title=app.title, version=app.version, summary=app.summary, routes=app.routes
-            )
-            comps = schema.setdefault("components", {}).setdefault("schemas", {})
-            for model in (GraphDoc, WalkRequest, RenderRequest, RouteRequest):
-                s = model.model_json_schema(ref_template="#/components/schemas/{model}")
-                comps.update(s.pop("$defs", {}))
-                comps[model.__name__] = s
-            app.openapi_schema = schema
-        return app.openapi_schema
 
-    app.openapi = openapi  # type: ignore[method-assign]
+@contextlib.asynccontextmanager
+async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
+    yield
+    shutdown_app(app)
+
+
+def _set_state(
+    app: FastAPI, initial: dict[str, Any] | None, limits: ServerLimits, policy: AccessPolicy
+) -> None:
+    """What the app's endpoints share: its folder, render jobs, stop signal and bounds."""
+    folder = FilePath(tempfile.mkdtemp(prefix="quadwalk-edit-"))
+    app.state.folder_path = folder
+    # An app that is never served (a test client without its lifespan) still cleans up.
+    weakref.finalize(app, shutil.rmtree, folder, True)
+    app.state.jobs = RenderJobs(
+        folder, max_queued=limits.max_queued_renders, max_disk=limits.max_render_disk,
+        keep_seconds=limits.render_keep_seconds, max_jobs=limits.max_jobs,
+    )  # fmt: skip
+    app.state.stopping = threading.Event()  # set when the server stops: running routes give up
+    app.state.policy = policy
+    app.state.limits = limits
+    app.state.initial = initial
+    app.state.start = initial if initial is not None else _example_doc("fig2")
+    app.state.meshes = _MeshCache()
+
+
+def _openapi(app: FastAPI) -> dict[str, Any]:
+    """The schema, with the request bodies the endpoints read themselves."""
+    if app.openapi_schema is None:
+        schema = get_openapi(
+            title=app.title, version=app.version, summary=app.summary, routes=app.routes
+        )
+        comps = schema.setdefault("components", {}).setdefault("schemas", {})
+        for model in (GraphDoc, WalkRequest, RenderRequest, RouteRequest):
+            s = model.model_json_schema(ref_template="#/components/schemas/{model}")
+            comps.update(s.pop("$defs", {}))
+            comps[model.__name__] = s
+        app.openapi_schema = schema
+    return app.openapi_schema
+
+
+def _add_error_handlers(app: FastAPI) -> None:
+    """Every refusal as a JSON error body (:func:`~quadwalk.edit.errors.error_body`)."""
 
     @app.exception_handler(InputError)
     async def _input_error(request: Request, e: InputError) -> JSONResponse:
-        return _plain(400, str(e))
+        return _refusal(400, e)
 
     @app.exception_handler(WorkLimitError)
     async def _work_limit(request: Request, e: WorkLimitError) -> JSONResponse:
-        return _plain(422, str(e))
+        return _refusal(422, e)
 
     @app.exception_handler(CancelledError)
     async def _cancelled(request: Request, e: CancelledError) -> JSONResponse:
@@ -284,37 +327,60 @@ def create_app(
         where = ".".join(str(p) for p in first.get("loc", ()))
         return _plain(400, f"{where}: {first.get('msg')}" if where else str(first.get("msg")))
 
-    app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
-    @app.get("/docs", include_in_schema=False)
-    async def docs() -> HTMLResponse:
+async def _body(request: Request) -> Any:
+    """The request's JSON body within the app's size limit."""
+    return await read_json(request, request.app.state.limits.max_body)
+
+
+def pages_router() -> APIRouter:
+    """The editor page and the API docs (Swagger UI, vendored)."""
+    router = APIRouter(include_in_schema=False)
+
+    @router.get("/docs")
+    async def docs(request: Request) -> HTMLResponse:
         return get_swagger_ui_html(
             openapi_url="/openapi.json",
-            title=f"{app.title} — docs",
+            title=f"{request.app.title} — docs",
             swagger_js_url="/static/swagger/swagger-ui-bundle.js",
             swagger_css_url="/static/swagger/swagger-ui.css",
             swagger_favicon_url="data:,",
             swagger_ui_parameters={"validatorUrl": None},
         )
 
-    @app.get("/", include_in_schema=False)
+    @router.get("/")
     async def index() -> FileResponse:
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-cache"})
 
-    @app.get("/api/examples", summary="The bundled example graphs")
-    async def examples() -> dict[str, Any]:
+    return router
+
+
+def examples_router() -> APIRouter:
+    """The bundled example graphs and the document the editor opens with."""
+    router = APIRouter()
+
+    @router.get("/api/examples", summary="The bundled example graphs")
+    async def examples(request: Request) -> dict[str, Any]:
         items = [{"name": n, "title": _example_doc(n).get("name", n)} for n in EXAMPLES]
-        return {"examples": items, "initial": None if initial is not None else "fig2"}
+        opened = None if request.app.state.initial is not None else "fig2"
+        return {"examples": items, "initial": opened}
 
-    @app.get("/api/initial", summary="The graph document the editor opens with")
-    async def initial_doc() -> dict[str, Any]:
-        return start
+    @router.get("/api/initial", summary="The graph document the editor opens with")
+    async def initial_doc(request: Request) -> dict[str, Any]:
+        return request.app.state.start
 
-    @app.get("/api/example/{name}", summary="A bundled example graph", responses=NOT_FOUND)
+    @router.get("/api/example/{name}", summary="A bundled example graph", responses=NOT_FOUND)
     async def example(name: str) -> dict[str, Any]:
         return _example_doc(name)
 
-    @app.post(
+    return router
+
+
+def path_router() -> APIRouter:
+    """Path graphs: validate one (its segments), save one."""
+    router = APIRouter()
+
+    @router.post(
         "/api/path",
         summary="Validate a path graph: its segments, or what is wrong",
         response_model=PathInfo,
@@ -322,23 +388,52 @@ def create_app(
         openapi_extra=_body_doc(GraphDoc),
     )
     async def path_endpoint(request: Request) -> Any:
-        return await run_in_threadpool(path_info, await read_json(request, max_body))
+        return await run_in_threadpool(path_info, await _body(request))
 
-    def glb_of(spec: WalkSpec) -> tuple[bytes, dict[str, Any]]:
-        from quadwalk.export.gltf import gltf_document
-        from quadwalk.export.mesh import dog_mesh
+    @router.post(
+        "/api/save",
+        summary="The validated graph document, as a download",
+        responses={200: {"content": {"application/json": {}}}, **ERRORS},
+        openapi_extra=_body_doc(GraphDoc),
+    )
+    async def save(request: Request) -> Response:
+        from quadwalk.path import path_graph_to_dict
 
-        anim = make_walk(spec)
-        with mesh_lock:
-            mesh = meshes.get(spec.size)
-            if mesh is None:
-                mesh = meshes[spec.size] = dog_mesh(anim.skeleton)
-                while len(meshes) > 8:
-                    meshes.popitem(last=False)
-        glb = b"".join(gltf_document(anim, mesh).save_to_bytes())
-        return glb, summary(spec, anim)
+        doc = await _body(request)
+        out = path_graph_to_dict(_graph(doc))
+        if isinstance(doc.get("name"), str):
+            out = {"name": doc["name"]} | out
+        return Response(
+            json.dumps(out, indent=2) + "\n",
+            media_type="application/json",
+            headers={"Content-Disposition": 'attachment; filename="path-graph.json"'},
+        )
 
-    @app.post(
+    return router
+
+
+def _glb_of(spec: WalkSpec, meshes: _MeshCache) -> tuple[bytes, dict[str, Any]]:
+    from quadwalk.export.gltf import gltf_document
+
+    anim = make_walk(spec)
+    mesh = meshes.get(anim.skeleton, spec.size)
+    glb = b"".join(gltf_document(anim, mesh).save_to_bytes())
+    return glb, summary(spec, anim)
+
+
+def _bvh_of(spec: WalkSpec) -> bytes:
+    from quadwalk.export.bvh import write_bvh
+
+    buf = io.StringIO()
+    write_bvh(make_walk(spec), buf)
+    return buf.getvalue().encode()
+
+
+def walk_router() -> APIRouter:
+    """Walks: the animation as GLB or BVH, and its metrics."""
+    router = APIRouter()
+
+    @router.post(
         "/api/walk",
         summary="Walk the dog: the animation as a skinned GLB",
         response_class=Response,
@@ -346,8 +441,8 @@ def create_app(
         openapi_extra=_body_doc(WalkRequest),
     )
     async def walk_endpoint(request: Request) -> Response:
-        spec = walk_spec(await read_json(request, max_body))
-        glb, info = await run_in_threadpool(glb_of, spec)
+        spec = walk_spec(await _body(request))
+        glb, info = await run_in_threadpool(_glb_of, spec, request.app.state.meshes)
         return Response(
             glb,
             media_type="model/gltf-binary",
@@ -358,7 +453,7 @@ def create_app(
             },
         )
 
-    @app.post(
+    @router.post(
         "/api/check",
         summary="Walk the dog: its motion metrics",
         response_model=CheckSummary,
@@ -366,17 +461,10 @@ def create_app(
         openapi_extra=_body_doc(WalkRequest),
     )
     async def check_endpoint(request: Request) -> Any:
-        spec = walk_spec(await read_json(request, max_body))
+        spec = walk_spec(await _body(request))
         return await run_in_threadpool(lambda: summary(spec, make_walk(spec)))
 
-    def bvh_of(spec: WalkSpec) -> bytes:
-        from quadwalk.export.bvh import write_bvh
-
-        buf = io.StringIO()
-        write_bvh(make_walk(spec), buf)
-        return buf.getvalue().encode()
-
-    @app.post(
+    @router.post(
         "/api/bvh",
         summary="Walk the dog: the skeleton motion as BVH",
         response_class=Response,
@@ -384,15 +472,22 @@ def create_app(
         openapi_extra=_body_doc(WalkRequest),
     )
     async def bvh_endpoint(request: Request) -> Response:
-        spec = walk_spec(await read_json(request, max_body))
-        data = await run_in_threadpool(bvh_of, spec)
+        spec = walk_spec(await _body(request))
+        data = await run_in_threadpool(_bvh_of, spec)
         return Response(
             data,
             media_type="text/plain; charset=utf-8",
             headers={"Content-Disposition": 'attachment; filename="walk.bvh"'},
         )
 
-    @app.post(
+    return router
+
+
+def render_router() -> APIRouter:
+    """Render jobs: submit one, follow it, fetch its video once."""
+    router = APIRouter()
+
+    @router.post(
         "/api/render",
         summary="Render the walk to MP4 in the background",
         status_code=202,
@@ -401,19 +496,19 @@ def create_app(
         openapi_extra=_body_doc(RenderRequest),
     )
     async def render_endpoint(request: Request) -> Any:
-        spec = render_spec(await read_json(request, max_body))
-        return jobs.submit(spec).info()
+        spec = render_spec(await _body(request))
+        return request.app.state.jobs.submit(spec).info()
 
-    @app.get(
+    @router.get(
         "/api/render/{job_id}",
         summary="A render job's state and progress",
         response_model=RenderJobInfo,
         responses=NOT_FOUND,
     )
-    async def render_status(job_id: str) -> Any:
-        return jobs.get(job_id).info()
+    async def render_status(request: Request, job_id: str) -> Any:
+        return request.app.state.jobs.get(job_id).info()
 
-    @app.get(
+    @router.get(
         "/api/render/{job_id}/video",
         summary="The rendered MP4 (deleted from the server once fetched)",
         response_class=FileResponse,
@@ -424,7 +519,8 @@ def create_app(
             **NOT_FOUND,
         },
     )
-    async def render_video_file(job_id: str) -> Response:
+    async def render_video_file(request: Request, job_id: str) -> Response:
+        jobs: RenderJobs = request.app.state.jobs
         file = jobs.video(job_id)
         job = jobs.get(job_id)
         if job.state != "done":
@@ -436,7 +532,14 @@ def create_app(
             background=BackgroundTask(jobs.fetched, job_id),
         )  # fmt: skip
 
-    @app.post(
+    return router
+
+
+def route_router() -> APIRouter:
+    """Routes: a path graph generated through points, around obstacles."""
+    router = APIRouter()
+
+    @router.post(
         "/api/route",
         summary="Generate a path graph through points (start, waypoints, goal)",
         response_model=RouteInfo,
@@ -444,30 +547,14 @@ def create_app(
         openapi_extra=_body_doc(RouteRequest),
     )
     async def route_endpoint(request: Request) -> Any:
-        req = await read_json(request, max_body)
-        deadline = time.monotonic() + limits.route_seconds
-        return await run_in_threadpool(lambda: route_doc(req, cancel=stopping, deadline=deadline))
-
-    @app.post(
-        "/api/save",
-        summary="The validated graph document, as a download",
-        responses={200: {"content": {"application/json": {}}}, **ERRORS},
-        openapi_extra=_body_doc(GraphDoc),
-    )
-    async def save(request: Request) -> Response:
-        from quadwalk.path import path_graph_to_dict
-
-        doc = await read_json(request, max_body)
-        out = path_graph_to_dict(_graph(doc))
-        if isinstance(doc.get("name"), str):
-            out = {"name": doc["name"]} | out
-        return Response(
-            json.dumps(out, indent=2) + "\n",
-            media_type="application/json",
-            headers={"Content-Disposition": 'attachment; filename="path-graph.json"'},
+        req = await _body(request)
+        state = request.app.state
+        deadline = time.monotonic() + state.limits.route_seconds
+        return await run_in_threadpool(
+            lambda: route_doc(req, cancel=state.stopping, deadline=deadline)
         )
 
-    return app
+    return router
 
 
 def load_initial(file: str | FilePath | None) -> dict[str, Any] | None:

@@ -58,7 +58,8 @@ class SpeedProfile:
         if len(self.s) != len(self.v) or not self.s:
             raise InputError("speed profile: needs matching, non-empty s and v knots")
         if any(not np.isfinite(v) or v <= 0 for v in self.v):
-            raise InputError(f"speed must be a positive number of m/s, got {list(self.v)}")
+            raise InputError(f"speed must be a positive number of m/s, got {list(self.v)}",
+                             field="speed")  # fmt: skip
         if any(b <= a for a, b in zip(self.s, self.s[1:], strict=False)):
             raise InputError("speed profile: knot positions must increase")
 
@@ -185,7 +186,7 @@ def make_timeline(
         different sizes are exact scaled copies).
     """
     if not (np.isfinite(fps) and fps > 0):
-        raise InputError(f"fps must be a positive number, got {fps}")
+        raise InputError(f"fps must be a positive number, got {fps}", field="fps")
     first, last = -lead, distance + lead
     n = int(np.ceil((last - first + 2 * pad) / grid_step)) + 1
     s_g = np.linspace(first - pad, last + pad, n)

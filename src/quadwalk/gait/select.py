@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name
 from quadwalk.gait.patterns import AUTO, GAITS, Gait, froude, get_gait, stride_length
 
 #: Gaits ``auto`` chooses from, slowest first.
@@ -240,8 +240,8 @@ def check_gait_range(gait: Gait, speed: NDArray[np.float64], hip_height: float) 
         raise InputError(
             f"speed {float(np.min(speed)):.3g} m/s is too slow for a {gait.name} of this dog: "
             f"its {gait.name} starts at {v_min:.2g} m/s (Froude number {gait.min_froude:g}); "
-            "use --gait auto"
-        )
+            "use ", Name("gait", "--gait auto"), field="speed",
+        )  # fmt: skip
 
 
 __all__ = [

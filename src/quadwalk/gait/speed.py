@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from quadwalk.constants import G
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name
 
 #: Largest forward acceleration and braking of a dog, m/s^2 (0.6 g; Williams et al. 2009).
 MAX_ACCELERATION = 0.6 * G
@@ -99,7 +99,7 @@ def check_acceleration(
     knots_v: Sequence[float],
     limit: float = MAX_ACCELERATION,
     *,
-    where: str = "speed",
+    where: str | Name = "speed",
 ) -> None:
     """Refuse a profile whose acceleration between two knots exceeds ``limit`` (m/s^2).
 
@@ -115,11 +115,11 @@ def check_acceleration(
     if a[k] > limit * (1 + 1e-9):
         verb = "speed up" if v[k + 1] > v[k] else "slow down"
         raise InputError(
-            f"{where}: from knot {k + 1} ({s[k]:.3g} m, {v[k]:.3g} m/s) to knot {k + 2} "
+            where, f": from knot {k + 1} ({s[k]:.3g} m, {v[k]:.3g} m/s) to knot {k + 2} "
             f"({s[k + 1]:.3g} m, {v[k + 1]:.3g} m/s) the dog would {verb} at {a[k]:.3g} m/s²; "
             f"a dog manages at most {limit:.3g} m/s² (0.6 g: quadrupeds pitch over beyond it, "
-            "Williams et al. 2009)"
-        )
+            "Williams et al. 2009)", field=where if isinstance(where, Name) else "speed",
+        )  # fmt: skip
 
 
 def eased(

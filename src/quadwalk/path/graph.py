@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, circle_ref, tangent_ref
 from quadwalk.path.geometry import directed_tangents
 from quadwalk.path.segments import Path
 
@@ -83,30 +83,36 @@ class PathGraph:
         if len(self.circles) < 2:
             raise InputError(f"a path graph needs at least two circles, got {len(self.circles)}")
         for i, c in enumerate(self.circles, 1):
+            ref = (circle_ref(i - 1),)
             if len(c.center) != 2 or not all(math.isfinite(v) for v in c.center):
-                raise InputError(f"C{i}: center must be two finite numbers, got {list(c.center)}")
+                raise InputError(f"C{i}: center must be two finite numbers, got {list(c.center)}",
+                                 field=("circles", i - 1, "center"), objects=ref)  # fmt: skip
             if not math.isfinite(c.radius):
-                raise InputError(f"C{i}: radius must be a finite number, got {c.radius}")
+                raise InputError(f"C{i}: radius must be a finite number, got {c.radius}",
+                                 field=("circles", i - 1, "radius"), objects=ref)  # fmt: skip
             if c.radius <= 0:
-                raise InputError(f"C{i}: radius must be > 0, got {c.radius:g}")
+                raise InputError(f"C{i}: radius must be > 0, got {c.radius:g}",
+                                 field=("circles", i - 1, "radius"), objects=ref)  # fmt: skip
             if not MIN_RADIUS <= c.radius <= MAX_EXTENT:
                 raise InputError(
                     f"C{i}: radius must be between {MIN_RADIUS:g} and {MAX_EXTENT:g} m, "
-                    f"got {c.radius:g}"
-                )
+                    f"got {c.radius:g}", field=("circles", i - 1, "radius"), objects=ref,
+                )  # fmt: skip
             if max(abs(v) for v in c.center) > MAX_EXTENT:
                 raise InputError(
                     f"C{i}: center must lie within {MAX_EXTENT:g} m of the origin in x and y, "
-                    f"got {list(c.center)}"
-                )
+                    f"got {list(c.center)}", field=("circles", i - 1, "center"), objects=ref,
+                )  # fmt: skip
             if c.sense not in (CW, CCW):
-                raise InputError(f"C{i}: sense must be +1 (ccw) or -1 (cw), got {c.sense}")
+                raise InputError(f"C{i}: sense must be +1 (ccw) or -1 (cw), got {c.sense}",
+                                 field=("circles", i - 1, "sense"), objects=ref)  # fmt: skip
         if self.closed and (self.start_angle is not None or self.end_angle is not None):
-            raise InputError("start_angle/end_angle apply to open graphs only")
+            which = "start_angle" if self.start_angle is not None else "end_angle"
+            raise InputError("start_angle/end_angle apply to open graphs only", field=which)
         for name in ("start_angle", "end_angle"):
             v = getattr(self, name)
             if v is not None and not math.isfinite(v):
-                raise InputError(f"{name} must be a finite number, got {v}")
+                raise InputError(f"{name} must be a finite number, got {v}", field=name)
 
     @classmethod
     def from_tangents(
@@ -179,13 +185,16 @@ def senses_from_tangents(
     if len(tangents) != expected:
         kind = "a closed" if closed else "an open"
         raise InputError(
-            f"tangents: {kind} graph of {n} circles needs {expected} entries, got {len(tangents)}"
+            f"tangents: {kind} graph of {n} circles needs {expected} entries, got {len(tangents)}",
+            field="tangents",
         )
     for i, t in enumerate(tangents):
         if t not in TANGENT_KINDS:
-            raise InputError(f"tangents[{i}]: must be 'external' or 'internal', got {t!r}")
+            raise InputError(f"tangents[{i}]: must be 'external' or 'internal', got {t!r}",
+                             field=("tangents", i), objects=(tangent_ref(i),))  # fmt: skip
     if first_sense not in (CW, CCW):
-        raise InputError(f"first_sense must be 'cw' or 'ccw', got {first_sense!r}")
+        raise InputError(f"first_sense must be 'cw' or 'ccw', got {first_sense!r}",
+                         field="first_sense")  # fmt: skip
     senses = [first_sense]
     for t in tangents[: n - 1]:
         senses.append(senses[-1] * (-1 if t == "internal" else 1))
@@ -195,8 +204,8 @@ def senses_from_tangents(
             raise InputError(
                 f"tangents: a closed graph needs an even number of internal tangents, got "
                 f"{n_internal}: an odd number flips the sense on the way round, so the loop "
-                "cannot close; switch one tangent"
-            )
+                "cannot close; switch one tangent", field="tangents",
+            )  # fmt: skip
     return senses
 
 
@@ -234,7 +243,9 @@ def build_path(graph: PathGraph) -> Path:
     p_a, p_b, u, ok = directed_tangents(C[ia], R[ia], S[ia], C[ib], R[ib], S[ib])
     if not ok.all():
         i = int(np.flatnonzero(~ok)[0])
-        raise InputError(_missing_tangent_message(graph, int(ia[i]), int(ib[i])))
+        a, b = int(ia[i]), int(ib[i])
+        raise InputError(_missing_tangent_message(graph, a, b),
+                         objects=(circle_ref(a), circle_ref(b), tangent_ref(i)))  # fmt: skip
 
     # Entry and exit angles of every circle that carries an arc.
     def angle_of(p: np.ndarray, i: int) -> float:

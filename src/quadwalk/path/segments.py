@@ -21,6 +21,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from quadwalk.errors import Ref
+
 
 class PathPoints(NamedTuple):
     """Path quantities at arc lengths ``s``, shape ``(...)`` of the query.
@@ -84,6 +86,14 @@ class Path:
 
     def __len__(self) -> int:
         return len(self.labels)
+
+    def refs(self, j: int) -> tuple[Ref, Ref]:
+        """Segment ``j`` as the objects an error names: the segment, and the circle it
+        lies on (an arc) or the tangent it is (a line; lines are the tangents in order)."""
+        seg = Ref("segment", j, self.labels[j])
+        if self.is_arc[j]:
+            return seg, Ref("circle", int(self.circle[j]))
+        return seg, Ref("tangent", int(np.count_nonzero(~self.is_arc[:j])))
 
     @cached_property
     def s0(self) -> NDArray[np.float64]:

@@ -106,11 +106,21 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from quadwalk.errors import CancelledError, InputError, WorkLimitError
+from quadwalk.errors import (
+    CancelledError,
+    FieldKey,
+    InputError,
+    Name,
+    Ref,
+    WorkLimitError,
+    obstacle_ref,
+)
 from quadwalk.path.geometry import directed_tangents
 from quadwalk.path.graph import Circle, PathGraph
 from quadwalk.route.chain import TWO_PI
+from quadwalk.route.waypoints import point_names
 from quadwalk.util import parse_json, read_text
+from quadwalk.validate import is_number, number, shown
 
 #: Relative tolerance for grazing contact: touching an inflated obstacle is allowed.
 CONTACT_RTOL = 1e-9
@@ -175,34 +185,28 @@ class Obstacles:
         numbers = self.numbers if len(self.numbers) == k else range(1, k + 1)
         return [f"obstacle {i}" for i in numbers]
 
+    def ref(self, k: int) -> tuple[Ref, ...]:
+        """Obstacle ``k`` (circles, then polygons) as the objects an error names."""
+        k_all = len(self.radii) + len(self.polygons)
+        return (obstacle_ref((self.numbers[k] if len(self.numbers) == k_all else k + 1) - 1),)
 
-def show_number(v: Any) -> str:
-    """A number for a one-line message: huge integers as ``1e+400``, not 400 digits."""
-    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**15:
-        # No str(v): Python refuses to print integers of more than 4300 digits.
-        e = max(int(abs(v).bit_length() * math.log10(2)) - 4, 0)
-        lead = str(abs(v) // 10**e)
-        mantissa = int(lead) / 10 ** (len(lead) - 1)
-        return f"{'-' if v < 0 else ''}{mantissa:.4g}e+{e + len(lead) - 1}"
-    if isinstance(v, float):
-        return f"{v:g}"
-    return str(v)
+    def field(self, k: int) -> FieldKey:
+        """Obstacle ``k``'s key in the document it came from: ``("obstacles", i)``."""
+        return ("obstacles", self.ref(k)[0].index)
 
 
-def _number(v: Any, where: str, *, lo: float = -MAX_COORD, hi: float = MAX_COORD) -> float:
-    """``v`` as a float in ``[lo, hi]``; InputError naming ``where`` otherwise."""
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        raise InputError(f"{where} must be a number, got {json.dumps(v)}")
-    # Compare before converting: float() of a 400-digit integer overflows.
-    if not lo <= v <= hi:  # False for NaN too
-        raise InputError(f"{where} must be a number in [{lo:g}, {hi:g}] m, got {show_number(v)}")
-    return float(v)
+#: A number for a one-line message: huge integers as ``1e+400``, not 400 digits.
+show_number = shown
 
 
-def _point(v: Any, where: str) -> list[float]:
+def _point(v: Any, where: str, k: int) -> list[float]:
+    """``[x, y]`` of obstacle ``k`` (0-based in the document), within MAX_COORD."""
+    at, ref = ("obstacles", k), (obstacle_ref(k),)
     if not isinstance(v, list) or len(v) != 2:
-        raise InputError(f"{where} must be a list of two numbers [x, y], got {json.dumps(v)}")
-    return [_number(v[0], where), _number(v[1], where)]
+        raise InputError(f"{where} must be a list of two numbers [x, y], got {json.dumps(v)}",
+                         field=at, objects=ref)  # fmt: skip
+    return [number(c, where, -MAX_COORD, MAX_COORD, style="in", unit="m", field=Name(at),
+                   objects=ref) for c in v]  # fmt: skip
 
 
 def obstacles_from_json(data: Any) -> Obstacles:
@@ -215,45 +219,53 @@ def obstacles_from_json(data: Any) -> Obstacles:
     """
     if isinstance(data, dict):
         if set(data) != {"obstacles"}:
-            raise InputError("the document must be a list of obstacles or {'obstacles': [...]}")
+            raise InputError("the document must be a list of obstacles or {'obstacles': [...]}",
+                             field="obstacles")  # fmt: skip
         data = data["obstacles"]
     if not isinstance(data, list):
-        raise InputError("the document must be a list of obstacles or {'obstacles': [...]}")
+        raise InputError("the document must be a list of obstacles or {'obstacles': [...]}",
+                         field="obstacles")  # fmt: skip
     centers, radii, polys = [], [], []
     circle_no, polygon_no = [], []
     n_vertices = 0
     for i, item in enumerate(data, 1):
         name = f"obstacle {i}"
+        at = {"field": ("obstacles", i - 1), "objects": (obstacle_ref(i - 1),)}
         if not isinstance(item, dict):
-            raise InputError(f"{name}: must be an object with 'center' and 'radius' or 'polygon'")
+            raise InputError(
+                f"{name}: must be an object with 'center' and 'radius' or 'polygon'", **at
+            )
         if "polygon" in item:
             if set(item) != {"polygon"}:
-                raise InputError(f"{name}: a polygon has only the field 'polygon'")
+                raise InputError(f"{name}: a polygon has only the field 'polygon'", **at)
             verts = item["polygon"]
             if not isinstance(verts, list) or len(verts) < 3:
-                raise InputError(f"{name}: 'polygon' must list at least three [x, y] vertices")
+                raise InputError(
+                    f"{name}: 'polygon' must list at least three [x, y] vertices", **at
+                )
             n_vertices += len(verts)
             _check_vertices(n_vertices)  # before validating a million vertices
-            P = np.array([_point(v, f"{name}: vertex {j}") for j, v in enumerate(verts, 1)])
+            P = np.array([_point(v, f"{name}: vertex {j}", i - 1) for j, v in enumerate(verts, 1)])
             if _polygon_area(P) == 0.0:
-                raise InputError(f"{name}: the polygon has zero area")
+                raise InputError(f"{name}: the polygon has zero area", **at)
             polys.append(P)
             polygon_no.append(i)
         else:
             bad = sorted(set(item) - {"center", "radius"})
             if bad:
-                raise InputError(f"{name}: unknown field {bad[0]!r}")
+                raise InputError(f"{name}: unknown field {bad[0]!r}", **at)
             for key in ("center", "radius"):
                 if key not in item:
-                    raise InputError(f"{name}: missing field {key!r}")
-            c = _point(item["center"], f"{name}: center")
+                    raise InputError(f"{name}: missing field {key!r}", **at)
+            c = _point(item["center"], f"{name}: center", i - 1)
             r = item["radius"]
             if isinstance(r, bool) or not isinstance(r, int | float):
-                raise InputError(f"{name}: radius must be a number, got {json.dumps(r)}")
-            if not 0 < r <= MAX_RADIUS:  # False for NaN too
+                raise InputError(f"{name}: radius must be a number, got {json.dumps(r)}", **at)
+            if not (is_number(r) and 0 < r <= MAX_RADIUS):  # compared, never converted
                 raise InputError(
-                    f"{name}: radius must be > 0 and at most {MAX_RADIUS:g} m, got {show_number(r)}"
-                )
+                    f"{name}: radius must be > 0 and at most {MAX_RADIUS:g} m, "
+                    f"got {show_number(r)}", **at,
+                )  # fmt: skip
             centers.append(c)
             radii.append(float(r))
             circle_no.append(i)
@@ -278,10 +290,8 @@ def load_obstacles(file: str | FilePath) -> Obstacles:
     text = read_text(file)
     try:
         return obstacles_from_json(parse_json(text))
-    except WorkLimitError as e:
-        raise WorkLimitError(f"{file}: {e}") from None
-    except InputError as e:
-        raise InputError(f"{file}: {e}") from None
+    except InputError as e:  # a WorkLimitError stays one
+        raise e.prefixed(f"{file}: ") from None
 
 
 def _polygon_area(P: NDArray) -> float:
@@ -417,17 +427,19 @@ def _check_obstacles(obstacles: Obstacles) -> None:
         k = int(np.flatnonzero(bad)[0])
         raise InputError(
             f"{names[k]}: centre within {MAX_COORD:g} m and radius in (0, {MAX_RADIUS:g}] m "
-            f"needed, got centre {list(c[k])}, radius {r[k]:g}"
-        )
+            f"needed, got centre {list(c[k])}, radius {r[k]:g}",
+            field=obstacles.field(k), objects=obstacles.ref(k),
+        )  # fmt: skip
     for j, P in enumerate(obstacles.polygons):
         P = np.asarray(P, float)
-        name = names[len(r) + j]
+        k = len(r) + j
+        name, at = names[k], {"field": obstacles.field(k), "objects": obstacles.ref(k)}
         if P.ndim != 2 or P.shape[1] != 2 or len(P) < 3:
-            raise InputError(f"{name}: a polygon needs at least three [x, y] vertices")
+            raise InputError(f"{name}: a polygon needs at least three [x, y] vertices", **at)
         if not np.all(np.abs(P) <= MAX_COORD):  # False for NaN
-            raise InputError(f"{name}: vertices must be numbers within {MAX_COORD:g} m")
+            raise InputError(f"{name}: vertices must be numbers within {MAX_COORD:g} m", **at)
         if _polygon_area(P) == 0.0:
-            raise InputError(f"{name}: the polygon has zero area")
+            raise InputError(f"{name}: the polygon has zero area", **at)
 
 
 def _scene(obstacles: Obstacles, margin: float, min_radius: float) -> _Scene:
@@ -1066,7 +1078,7 @@ def route_around_obstacles(
     obstacles: Obstacles,
     *,
     margin: float = 0.0,
-    names: tuple[str, str] = ("start", "goal"),
+    names: tuple[str | Name, str | Name] = (Name("start"), Name("goal")),
     cancel: threading.Event | None = None,
     deadline: float | None = None,
 ) -> Route:
@@ -1081,9 +1093,9 @@ def route_around_obstacles(
     obstacles : Obstacles
     margin : float
         Dog half-width plus clearance, metres, >= 0.
-    names : (str, str)
+    names : (Name, Name)
         What messages call the two poses (a leg between waypoints is not
-        from "start" to "goal").
+        from "start" to "goal"); a plain string names no field.
     cancel : threading.Event or None
         Looked at between chunks of work: once set, planning stops within
         about 0.1 s with :class:`~quadwalk.errors.CancelledError`.
@@ -1118,7 +1130,7 @@ def routes_between(
     obstacles: Obstacles,
     *,
     margin: float = 0.0,
-    names: Sequence[str] | None = None,
+    names: Sequence[str | Name] | None = None,
     cancel: threading.Event | None = None,
     deadline: float | None = None,
 ) -> list[Route]:
@@ -1128,8 +1140,9 @@ def routes_between(
     Parameters
     ----------
     poses : sequence of array-like, shape (3,) each, at least two
-    names : sequence of str, one per pose
-        What messages call the poses; default "start", "via 1", ..., "goal".
+    names : sequence of Name, one per pose
+        What messages call the poses; default "start", "via 1", ..., "goal"
+        (:func:`~quadwalk.route.waypoints.point_names`).
     radius, obstacles, margin, cancel, deadline
         As for :func:`route_around_obstacles`.
 
@@ -1142,27 +1155,31 @@ def routes_between(
     if not (math.isfinite(radius) and 0 < radius <= MAX_RADIUS):
         raise InputError(
             f"minimum turning radius must be a number > 0 and at most {MAX_RADIUS:g} m, "
-            f"got {show_number(radius)}"
-        )
+            f"got {show_number(radius)}", field="min_radius",
+        )  # fmt: skip
     if not (math.isfinite(margin) and 0 <= margin <= MAX_RADIUS):
         raise InputError(
             f"obstacle margin must be a number >= 0 and at most {MAX_RADIUS:g} m, "
-            f"got {show_number(margin)}"
-        )
+            f"got {show_number(margin)}", field="margin",
+        )  # fmt: skip
     P = [np.asarray(p, float) for p in poses]
     if names is None:
-        names = ["start", *(f"via {i}" for i in range(1, len(P) - 1)), "goal"]
-    for name, pose in zip(names, P, strict=True):
+        names = point_names(len(P) - 2)
+    for k, (name, pose) in enumerate(zip(names, P, strict=True)):
+        point = (Ref("point", k),)
         if not np.all(np.isfinite(pose)):
-            raise InputError(f"{name}: pose must be finite numbers, got {list(pose)}")
+            raise InputError(name, f": pose must be finite numbers, got {list(pose)}",
+                             objects=point)  # fmt: skip
         if not np.all(np.abs(pose[:2]) <= MAX_COORD):
-            raise InputError(f"{name}: pose must be within {MAX_COORD:g} m, got {list(pose)}")
+            raise InputError(name, f": pose must be within {MAX_COORD:g} m, got {list(pose)}",
+                             objects=point)  # fmt: skip
     for k in range(len(P) - 1):
         if math.dist(P[k][:2], P[k + 1][:2]) == 0 and P[k][2] == P[k + 1][2]:
-            raise InputError(f"{names[k]} and {names[k + 1]} are the same pose: nothing to route")
+            raise InputError(names[k], " and ", names[k + 1], " are the same pose: nothing to "
+                             "route", objects=(Ref("point", k), Ref("point", k + 1)))  # fmt: skip
     scene = _scene(obstacles, margin, radius)
-    for name, pose in zip(names, P, strict=True):
-        _check_outside(scene, obstacles, name, pose, margin, radius)
+    for k, (name, pose) in enumerate(zip(names, P, strict=True)):
+        _check_outside(scene, obstacles, name, pose, margin, radius, k)
     og = _obstacle_graph(scene, guard)
     # Each leg searches the obstacle tangents both ways, two nodes each, and its
     # own tangents from and to its poses.
@@ -1176,36 +1193,34 @@ def routes_between(
         )
     routes = []
     for k in range(len(P) - 1):
-        leg = (names[k], names[k + 1])
-        try:
-            graph, length = _search(P[k], P[k + 1], radius, og, guard)
-        except WorkLimitError:
-            raise
-        except InputError as e:
-            if leg == ("start", "goal"):
-                raise
-            msg = str(e).replace("from the start", f"from {leg[0]}")
-            msg = msg.replace("from start to goal", f"from {leg[0]} to {leg[1]}")
-            raise InputError(msg) from None
+        graph, length = _search(P[k], P[k + 1], radius, og, guard, (names[k], names[k + 1]))
         routes.append(Route(graph, length, scene.node_c, scene.node_r, scene.polygons, scene.rho))
     return routes
 
 
 def _check_outside(
-    scene: _Scene, obstacles: Obstacles, name: str, pose: NDArray, margin: float, radius: float
+    scene: _Scene,
+    obstacles: Obstacles,
+    name: str | Name,
+    pose: NDArray,
+    margin: float,
+    radius: float,
+    k: int = 0,
 ) -> None:
-    """InputError naming the obstacle a pose lies inside of."""
+    """InputError naming the obstacle pose ``k`` (of the route's points) lies inside of."""
     culprits = obstacles.names
     x, y = pose[:2]
     c, r = scene.node_c[: scene.n_disk], scene.node_r[: scene.n_disk]
     d = np.linalg.norm(c - pose[:2], axis=1)
     inside = np.flatnonzero(d < r * (1 - CONTACT_RTOL))
     if inside.size:
-        k = int(inside[np.argmin(d[inside] - r[inside])])
+        j = int(inside[np.argmin(d[inside] - r[inside])])
+        o = int(scene.node_src[j])
         raise InputError(
-            f"{name} ({x:g}, {y:g}) is inside {culprits[scene.node_src[k]]} "
-            f"(clearance radius {r[k]:g} m: {_clearance_why(r[k], margin, radius)})"
-        )
+            name, f" ({x:g}, {y:g}) is inside {culprits[o]} "
+            f"(clearance radius {r[j]:g} m: {_clearance_why(r[j], margin, radius)})",
+            objects=(Ref("point", k), *obstacles.ref(o)),
+        )  # fmt: skip
     if len(scene.cap_r):
         a, b = scene.cap_a, scene.cap_b
         e = b - a
@@ -1215,16 +1230,18 @@ def _check_outside(
         d2 = _point_segment_d2(px, py, a[:, 0], a[:, 1], ue[:, 0], ue[:, 1], Le)
         near = np.flatnonzero(d2 < scene.cap_r**2 * (1 - 2 * CONTACT_RTOL))
         if near.size:
-            k = int(near[np.argmin(d2[near])])
+            o = int(scene.cap_src[int(near[np.argmin(d2[near])])])
             raise InputError(
-                f"{name} ({x:g}, {y:g}) is inside {culprits[scene.cap_src[k]]} "
+                name, f" ({x:g}, {y:g}) is inside {culprits[o]} "
                 f"(clearance {scene.rho:g} m from its edges: "
-                f"{_clearance_why(scene.rho, margin, radius, polygon=True)})"
-            )
+                f"{_clearance_why(scene.rho, margin, radius, polygon=True)})",
+                objects=(Ref("point", k), *obstacles.ref(o)),
+            )  # fmt: skip
     for j, P in enumerate(scene.polygons):
         if points_in_polygon(pose[:2], P):
-            culprit = culprits[len(obstacles.radii) + j]
-            raise InputError(f"{name} ({x:g}, {y:g}) is inside {culprit}")
+            o = len(obstacles.radii) + j
+            raise InputError(name, f" ({x:g}, {y:g}) is inside {culprits[o]}",
+                             objects=(Ref("point", k), *obstacles.ref(o)))  # fmt: skip
 
 
 def _clearance_why(clearance: float, margin: float, radius: float, *, polygon: bool = False) -> str:
@@ -1257,7 +1274,12 @@ def _capsule_pairs(
 
 
 def _search(
-    start: NDArray, goal: NDArray, rho: float, og: _ObstacleGraph, guard: _Guard
+    start: NDArray,
+    goal: NDArray,
+    rho: float,
+    og: _ObstacleGraph,
+    guard: _Guard,
+    names: tuple[str | Name, str | Name] = (Name("start"), Name("goal")),
 ) -> tuple[PathGraph, float]:
     scene, grid = og.scene, og.grid
     n = scene.n_node
@@ -1299,7 +1321,8 @@ def _search(
     A, B, p_a, p_b = A[ok], B[ok], p_a[ok], p_b[ok]
     T = len(A)
     if T == 0:
-        raise InputError("no route: every tangent from the start is blocked by obstacles")
+        first = Name("start", "the start") if names[0] == Name("start") else names[0]
+        raise InputError("no route: every tangent from ", first, " is blocked by obstacles")
     tlen = np.linalg.norm(p_b - p_a, axis=1)
     guard()
 
@@ -1418,9 +1441,11 @@ def _search(
     best = int(goals[np.argmin(dist[goals])])
     if not np.isfinite(dist[best]):
         raise InputError(
-            "no route: the obstacles leave no collision-free way from start to goal "
-            "(lower --min-radius, --clearance or --half-width, or move start or goal)"
-        )
+            "no route: the obstacles leave no collision-free way from ", names[0], " to ",
+            names[1], " (lower ", Name("min_radius", "--min-radius"), ", ",
+            Name("margin", "--clearance or --half-width"), ", or move ",
+            Name("poses", "start or goal"), ")",
+        )  # fmt: skip
     chain = [best]
     while pred[chain[-1]] >= 0:
         chain.append(int(pred[chain[-1]]))

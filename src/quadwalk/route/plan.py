@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from quadwalk.errors import CancelledError, InputError
+from quadwalk.errors import CancelledError, InputError, Name
 from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.route.chain import Turn, chain_to_graph, turns_of_graph
 from quadwalk.route.dubins import WORDS, dubins_path_graph, shortest_dubins
@@ -23,7 +23,7 @@ from quadwalk.route.obstacles import (
     routes_between,
     show_number,
 )
-from quadwalk.route.waypoints import check_points, corner_route, waypoint_route
+from quadwalk.route.waypoints import check_points, corner_route, point_names, waypoint_route
 
 #: Headings must lie within this many degrees of zero.
 MAX_HEADING_DEG = 1e6
@@ -36,7 +36,7 @@ def _quote(text: str, limit: int = 60) -> str:
     return repr(text)
 
 
-def parse_point(text: str, name: str, *, heading: bool | None) -> tuple[float, ...]:
+def parse_point(text: str, name: str | Name, *, heading: bool | None) -> tuple[float, ...]:
     """Parse ``"x,y"`` or ``"x,y,heading_deg"``.
 
     Parameters
@@ -58,27 +58,27 @@ def parse_point(text: str, name: str, *, heading: bool | None) -> tuple[float, .
     parts = [p.strip() for p in text.split(",")]
     allowed = {True: (3,), False: (2,), None: (2, 3)}[heading]
     if len(parts) not in allowed:
-        raise InputError(f"{name}: expected {want}, got {_quote(text)}")
+        raise InputError(name, f": expected {want}, got {_quote(text)}")
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise InputError(f"{name}: expected numbers {want}, got {_quote(text)}") from None
+        raise InputError(name, f": expected numbers {want}, got {_quote(text)}") from None
     if any(math.isnan(v) for v in values):
-        raise InputError(f"{name}: numbers must be finite, got {_quote(text)}")
+        raise InputError(name, f": numbers must be finite, got {_quote(text)}")
     # Out of range includes infinite: "1e400" and 400 digits both parse as inf.
     if not all(abs(v) <= MAX_COORD for v in values[:2]):
-        raise InputError(f"{name}: x and y must be within {MAX_COORD:g} m, got {_quote(text)}")
+        raise InputError(name, f": x and y must be within {MAX_COORD:g} m, got {_quote(text)}")
     if len(values) == 3:
         if abs(values[2]) > MAX_HEADING_DEG:
             raise InputError(
-                f"{name}: the heading must be within {MAX_HEADING_DEG:g} degrees, "
+                name, f": the heading must be within {MAX_HEADING_DEG:g} degrees, "
                 f"got {_quote(text)}"
-            )
+            )  # fmt: skip
         values[2] = math.radians(values[2])
     return tuple(values)
 
 
-def _check_pose(pose: Sequence[float], name: str) -> None:
+def _check_pose(pose: Sequence[float], name: Name) -> None:
     """InputError unless ``pose`` is 2 or 3 finite numbers, x and y within MAX_COORD."""
     ok = all(
         not isinstance(v, bool) and isinstance(v, int | float | np.floating | np.integer)
@@ -90,9 +90,9 @@ def _check_pose(pose: Sequence[float], name: str) -> None:
     if not ok:
         shown = ", ".join(show_number(v) for v in pose)
         raise InputError(
-            f"{name}: x and y must be numbers within {MAX_COORD:g} m and the heading "
+            name, f": x and y must be numbers within {MAX_COORD:g} m and the heading "
             f"a finite number, got ({shown})"
-        )
+        )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -182,23 +182,26 @@ def plan_route(
     """
     if cancel is not None and cancel.is_set():
         raise CancelledError("route planning cancelled")
+    min_radius = Name("min_radius", "--min-radius")
     if isinstance(radius, bool) or not isinstance(radius, int | float | np.floating | np.integer):
-        raise InputError(f"--min-radius must be a number, got {radius!r}")
+        raise InputError(min_radius, f" must be a number, got {radius!r}")
     if not 0 < radius <= MAX_RADIUS:  # False for NaN; no float() of a huge integer
         raise InputError(
-            f"--min-radius must be a finite number > 0 and at most {MAX_RADIUS:g} m, "
+            min_radius, f" must be a finite number > 0 and at most {MAX_RADIUS:g} m, "
             f"got {show_number(radius)}"
-        )
+        )  # fmt: skip
     radius = float(radius)
-    _check_pose(start, "--start")
-    _check_pose(goal, "--goal")
-    for i, v in enumerate(via, 1):
-        _check_pose(v, f"--via #{i}")
+    names = point_names(len(via), start="--start", goal="--goal", via="--via #{}")
+    _check_pose(start, names[0])
+    _check_pose(goal, names[-1])
+    for name, v in zip(names[1:-1], via, strict=True):
+        _check_pose(v, name)
     V = np.asarray(via, float).reshape(-1, 2)
     if n_headings < 4:
-        raise InputError(f"--headings must be at least 4, got {n_headings}")
+        raise InputError(Name("headings", "--headings"), f" must be at least 4, got {n_headings}")
     if obstacles is not None and corners:
-        raise InputError("--obstacles cannot be combined with --corners (yet)")
+        raise InputError(Name("obstacles", "--obstacles"), " cannot be combined with ",
+                         Name("corners", "--corners"), " (yet)")  # fmt: skip
     if corners:
         h0 = start[2] if len(start) == 3 else None
         h1 = goal[2] if len(goal) == 3 else None
@@ -207,14 +210,15 @@ def plan_route(
         length = build_path(graph).total_length
         detail = f"{n} rounded corner{'' if n == 1 else 's'} of radius {radius:g} m"
         return RoutePlan(graph, length, "corners", detail, V)
-    for name, pose in (("--start", start), ("--goal", goal)):
+    for name, pose in ((names[0], start), (names[-1], goal)):
         if len(pose) != 3:
-            raise InputError(f"{name}: a heading is needed (x,y,heading_deg) unless --corners")
+            raise InputError(name, ": a heading is needed (x,y,heading_deg) unless ",
+                             Name("corners", "--corners"), field=name)  # fmt: skip
     if obstacles is not None and len(V):
         return _via_around_obstacles(start, goal, radius, V, obstacles, margin, cancel, deadline)
     if obstacles is not None:
         (r,) = routes_between(
-            [start, goal], radius, obstacles, margin=margin, names=["start", "goal"],
+            [start, goal], radius, obstacles, margin=margin, names=point_names(0),
             cancel=cancel, deadline=deadline,
         )  # fmt: skip
         n = len(r.graph.circles) - 2
@@ -233,7 +237,7 @@ def plan_route(
         hd = ", ".join(f"{math.degrees(h) % 360:.2f}" for h in headings[1:-1])
         return RoutePlan(graph, length, "waypoints", f"headings at waypoints (deg): {hd}", V)
     if math.dist(start[:2], goal[:2]) == 0 and (start[2] - goal[2]) % (2 * math.pi) == 0:
-        raise InputError("--start and --goal are the same pose: nothing to route")
+        raise InputError(names[0], " and ", names[-1], " are the same pose: nothing to route")
     sol = shortest_dubins(start, goal, radius)
     graph = dubins_path_graph(start, goal, radius)
     word = WORDS[int(sol.word)]
@@ -289,7 +293,7 @@ def _via_around_obstacles(
     on two circles touching at the waypoint. The obstacles' tangent graph is
     built once for all legs.
     """
-    names = ["--start", *[f"--via #{i}" for i in range(1, len(V) + 1)], "--goal"]
+    names = point_names(len(V), start="--start", goal="--goal", via="--via #{}")
     pts = check_points(np.vstack([start[:2], V, goal[:2]]), names)
     h = via_headings(pts)
     poses = [tuple(start), *[(x, y, a) for (x, y), a in zip(V, h, strict=True)], tuple(goal)]

@@ -30,7 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name, Ref
 from quadwalk.path.graph import Circle, PathGraph, build_path
 from quadwalk.route.chain import TWO_PI, Turn, chain_to_graph
 from quadwalk.route.dubins import dubins_turns, shortest_dubins
@@ -164,25 +164,34 @@ def _route_length(P: NDArray, headings: NDArray, rho: float) -> float:
     return float(shortest_dubins(start, goal, rho).length.sum())
 
 
-def check_points(points: Sequence[Sequence[float]], names: Sequence[str]) -> NDArray:
+def check_points(points: Sequence[Sequence[float]], names: Sequence[str | Name]) -> NDArray:
     """``points`` as an array, shape (n, 2); InputError naming a non-finite or repeated point."""
     P = np.asarray(points, dtype=float)
-    for name, p in zip(names, P, strict=True):
+    for k, (name, p) in enumerate(zip(names, P, strict=True)):
         if not np.all(np.isfinite(p)):
-            raise InputError(f"{name}: coordinates must be finite numbers, got {list(p)}")
+            raise InputError(name, f": coordinates must be finite numbers, got {list(p)}",
+                             objects=(Ref("point", k),))  # fmt: skip
     for i in range(len(P) - 1):
         if math.dist(P[i], P[i + 1]) == 0.0:
-            raise InputError(f"{names[i]} and {names[i + 1]} coincide: nothing to route between")
+            raise InputError(
+                names[i], " and ", names[i + 1], " coincide: nothing to route between",
+                objects=(Ref("point", i), Ref("point", i + 1)),
+            )  # fmt: skip
     return P
 
 
-def _point_names(m: int) -> list[str]:
-    return ["start", *(f"via {i}" for i in range(1, m + 1)), "goal"]
+def point_names(
+    m: int, *, start: str = "start", goal: str = "goal", via: str = "via {}"
+) -> list[Name]:
+    """The route's points for messages: start, ``m`` waypoints (``("via", i)``, from 1), goal."""
+    vias = [Name(("via", i), via.format(i)) for i in range(1, m + 1)]
+    return [Name("start", start), *vias, Name("goal", goal)]
 
 
 def _check_radius(radius: float) -> None:
     if not (math.isfinite(radius) and radius > 0):
-        raise InputError(f"minimum turning radius must be a finite number > 0, got {radius}")
+        raise InputError(f"minimum turning radius must be a finite number > 0, got {radius}",
+                         field="min_radius")  # fmt: skip
 
 
 def waypoint_route(
@@ -218,10 +227,10 @@ def waypoint_route(
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
     V = np.asarray(via, float).reshape(-1, 2)
-    for name, pose in (("start", start), ("goal", goal)):
+    for name, pose in ((Name("start"), start), (Name("goal"), goal)):
         if not np.all(np.isfinite(pose)):
-            raise InputError(f"{name}: pose must be finite numbers, got {list(pose)}")
-    P = check_points(np.vstack([start[:2], V, goal[:2]]), _point_names(len(V)))
+            raise InputError(name, f": pose must be finite numbers, got {list(pose)}")
+    P = check_points(np.vstack([start[:2], V, goal[:2]]), point_names(len(V)))
     headings, length = optimal_headings(P, start[2], goal[2], radius, n_headings=n_headings)
     turns: list[Turn] = []
     a0 = a1 = 0.0
@@ -238,7 +247,7 @@ def waypoint_route(
 
 
 def _corner_circles(
-    P: NDArray, radius: float, names: Sequence[str]
+    P: NDArray, radius: float, names: Sequence[Name]
 ) -> list[tuple[int, Circle, float]]:
     """Corner circles at interior points with their tangent length along each edge."""
     out = []
@@ -249,7 +258,8 @@ def _corner_circles(
         if abs(turn) < 1e-12:
             continue  # straight through: no corner to round
         if abs(turn) > math.pi - _UTURN_ATOL:
-            raise InputError(f"{names[i]}: the polyline doubles back; a U-turn cannot be rounded")
+            raise InputError(names[i], ": the polyline doubles back; a U-turn cannot be rounded",
+                             objects=(Ref("point", i),))  # fmt: skip
         sense = 1 if turn > 0 else -1
         cut = radius * math.tan(abs(turn) / 2)
         centre = P[i] - cut * u_in + sense * radius * np.array([-u_in[1], u_in[0]])
@@ -260,10 +270,11 @@ def _corner_circles(
             have = float(np.linalg.norm(P[j] - P[i]))
             if c0 + c1 > have * (1 + 1e-12):
                 raise InputError(
-                    f"corners at {names[i]} and {names[j]} need {c0 + c1:.3f} m of the "
+                    "corners at ", names[i], " and ", names[j], f" need {c0 + c1:.3f} m of the "
                     f"{have:.3f} m edge between them for radius {radius:g} m: move them apart "
-                    "or lower --min-radius"
-                )
+                    "or lower ", Name("min_radius", "--min-radius"),
+                    objects=(Ref("point", i), Ref("point", j)),
+                )  # fmt: skip
     return out
 
 
@@ -293,7 +304,7 @@ def corner_route(
     """
     _check_radius(radius)
     P = np.asarray(points, dtype=float).reshape(-1, 2)
-    names = _point_names(len(P) - 2)
+    names = point_names(len(P) - 2)
     P = check_points(P, names)
     corners = _corner_circles(P, radius, names)
     first = P[1] - P[0]
@@ -301,9 +312,11 @@ def corner_route(
     first_cut = corners[0][2] if corners and corners[0][0] == 1 else 0.0
     last_cut = corners[-1][2] if corners and corners[-1][0] == len(P) - 2 else 0.0
     if first_cut > np.linalg.norm(first) * (1 + 1e-12):
-        raise InputError(f"the corner at {names[1]} needs {first_cut:.3f} m of the first edge")
+        raise InputError("the corner at ", names[1], f" needs {first_cut:.3f} m of the first edge",
+                         objects=(Ref("point", 1),))  # fmt: skip
     if last_cut > np.linalg.norm(last) * (1 + 1e-12):
-        raise InputError(f"the corner at {names[-2]} needs {last_cut:.3f} m of the last edge")
+        raise InputError("the corner at ", names[-2], f" needs {last_cut:.3f} m of the last edge",
+                         objects=(Ref("point", len(names) - 2),))  # fmt: skip
     h0 = math.atan2(first[1], first[0]) if heading0 is None else heading0
     h1 = math.atan2(last[1], last[0]) if heading1 is None else heading1
     middle = [c for _, c, _ in corners]
