@@ -72,13 +72,13 @@ MAX_SAMPLES = 10_000_000  # rows of --samples; beyond this a step is a typo
 def write_samples(path: Path, out: FilePath, step: float) -> int:
     """Write ``s,x,y,heading,curvature,label`` rows every ``step`` metres."""
     if not (step > 0 and np.isfinite(step)):
-        raise InputError(f"--step must be a positive number, got {step}")
+        raise InputError(Name("step", "--step"), f" must be a positive number, got {step}")
     L = path.total_length
     if L / step > MAX_SAMPLES:
         raise InputError(
-            f"--step {step:g} would write {L / step:.3g} samples of a {L:.3g} m path "
-            f"(at most {MAX_SAMPLES:.0e}); use a larger step"
-        )
+            Name("step", "--step"), f" {step:g} would write {L / step:.3g} samples of a "
+            f"{L:.3g} m path (at most {MAX_SAMPLES:.0e}); use a larger step"
+        )  # fmt: skip
     s = np.arange(0.0, L, step)
     s = np.append(s, L) if (s.size == 0 or s[-1] < L) and not path.closed else s
     pts = path.evaluate(s)

@@ -140,9 +140,9 @@ def write_bvh(anim: Animation, f: IO[str], *, units: str = "m", up: str = "z") -
     Parameters as :func:`export_bvh`; nothing is written when they are invalid.
     """
     if units not in UNITS:
-        raise InputError(f"units must be one of {', '.join(UNITS)}, got {units!r}")
+        raise InputError(f"units must be one of {', '.join(UNITS)}, got {units!r}", field="units")
     if up not in _UP:
-        raise InputError(f"up must be one of {', '.join(_UP)}, got {up!r}")
+        raise InputError(f"up must be one of {', '.join(_UP)}, got {up!r}", field="up")
     if anim.n_frames < 1:
         raise InputError("the animation has no frames")
     if not (np.isfinite(anim.fps) and anim.fps > 0):

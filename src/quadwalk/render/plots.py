@@ -452,7 +452,7 @@ def plot_stride(anim: Animation, ax: Axes | None = None) -> Axes:
 def plot_animation(anim: Animation, kind: str, out: str | FilePath) -> None:
     """Draw one of :data:`PLOT_KINDS` for ``anim`` and save it atomically."""
     if kind not in PLOT_KINDS:
-        raise InputError(f"unknown plot kind {kind!r} (use {', '.join(PLOT_KINDS)})")
+        raise InputError(f"unknown plot kind {kind!r} (use {', '.join(PLOT_KINDS)})", field="kind")
     out = FilePath(out)
     if out.suffix.lower() not in FIGURE_FORMATS:
         raise InputError(

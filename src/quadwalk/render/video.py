@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from quadwalk.animation import Animation
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name
 from quadwalk.render.gl import Renderer
 from quadwalk.util import atomic_path
 
@@ -94,7 +94,7 @@ MAX_FPS = 240.0  # output frame rate, Hz
 def check_video_fps(fps: float) -> float:
     """An output frame rate in (0, :data:`MAX_FPS`], or an InputError."""
     if not (np.isfinite(fps) and 0 < fps <= MAX_FPS):
-        raise InputError(f"--fps must be in (0, {MAX_FPS:g}], got {fps:g}")
+        raise InputError(Name("fps", "--fps"), f" must be in (0, {MAX_FPS:g}], got {fps:g}")
     return float(fps)
 
 
@@ -324,7 +324,7 @@ def render_still(
     if output_format(out) != ".png":
         raise InputError(f"{out}: a still frame is written as .png")
     if not 0 <= frame < anim.n_frames:
-        raise InputError(f"--frame {frame} out of range 0..{anim.n_frames - 1}")
+        raise InputError(Name("frame", "--frame"), f" {frame} out of range 0..{anim.n_frames - 1}")
     t0 = time.perf_counter()
     with Renderer(anim, size, camera, samples=4) as r:
         img = r.render(frame)
@@ -350,5 +350,5 @@ def render_file(
         k = anim.n_frames // 2 if frame is None else int(frame)
         return render_still(anim, out, frame=k, size=size, camera=camera)
     if frame is not None:
-        raise InputError("--frame applies to .png output only")
+        raise InputError(Name("frame", "--frame"), " applies to .png output only")
     return render_video(anim, out, size=size, camera=camera, fps=fps, progress=progress)
