@@ -231,3 +231,23 @@ def test_api_a_route_over_its_time_is_a_422_still() -> None:
     body = ROUTE | {"obstacles": [{"center": [3, 3], "radius": 0.5}]}
     b = body_of(c.post("/api/route", json=body), 422)
     assert b["error"].startswith("route planning took longer than")
+
+
+# ------------------------------------------------------------------ one list of each
+
+
+def test_the_servers_lists_and_bounds_are_the_librarys() -> None:
+    from quadwalk.edit import limits, schemas
+    from quadwalk.gait.patterns import AUTO, GAITS
+    from quadwalk.render.gl import CAMERAS
+    from quadwalk.walkspec import FPS_RANGE, SIZE_RANGE
+
+    assert limits.GAITS == (AUTO, *GAITS) and limits.CAMERAS is CAMERAS
+    walk = schemas.WalkRequest.model_json_schema()["properties"]
+    render = schemas.RenderRequest.model_json_schema()["properties"]
+    assert walk["gait"]["enum"] == list(limits.GAITS)
+    assert render["camera"]["enum"] == list(CAMERAS)
+    assert (walk["size"]["minimum"], walk["size"]["maximum"]) == limits.DOG_SIZES
+    # The editor's narrower bounds lie within the library's.
+    assert SIZE_RANGE[0] <= limits.DOG_SIZES[0] < limits.DOG_SIZES[1] <= SIZE_RANGE[1]
+    assert FPS_RANGE[0] <= limits.WALK_FPS <= FPS_RANGE[1]

@@ -128,7 +128,7 @@ def dog_skeleton(size: float = 1.0) -> Skeleton:
     if not (np.isfinite(size) and size > 0):
         from quadwalk.errors import InputError
 
-        raise InputError(f"size must be a positive number, got {size}")
+        raise InputError(f"size must be a positive number, got {size}", field="size")
     names: list[str] = []
     parents: list[int] = []
     offsets: list[tuple[float, float, float]] = []

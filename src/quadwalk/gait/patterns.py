@@ -91,12 +91,17 @@ class Gait:
     def __post_init__(self) -> None:
         if not 0.0 < self.duty_factor < 1.0:
             raise InputError(
-                f"gait {self.name}: duty factor must be in (0, 1), got {self.duty_factor}"
+                f"gait {self.name}: duty factor must be in (0, 1), got {self.duty_factor}",
+                field="gait",
             )
         if len(self.phase_offsets) != 4:
-            raise InputError(f"gait {self.name}: needs 4 phase offsets (LF, RF, LH, RH)")
+            raise InputError(
+                f"gait {self.name}: needs 4 phase offsets (LF, RF, LH, RH)", field="gait"
+            )
         if self.duty_fast is not None and not 0.0 < self.duty_fast < 1.0:
-            raise InputError(f"gait {self.name}: duty_fast must be in (0, 1), got {self.duty_fast}")
+            raise InputError(
+                f"gait {self.name}: duty_fast must be in (0, 1), got {self.duty_fast}", field="gait"
+            )
 
     def _fast_weight(self, froude: ArrayLike) -> NDArray[np.float64]:
         Fr = np.asarray(froude, dtype=float)
@@ -161,7 +166,9 @@ def get_gait(name: str | Gait) -> Gait:
     try:
         return GAITS[name]
     except KeyError:
-        raise InputError(f"unknown gait {name!r} (known: {', '.join(GAITS)})") from None
+        raise InputError(
+            f"unknown gait {name!r} (known: {', '.join(GAITS)})", field="gait"
+        ) from None
 
 
 def froude(speed: ArrayLike, hip_height: float) -> NDArray[np.float64]:
