@@ -186,6 +186,12 @@ def test_api_a_segment_too_tight_for_the_speed(client: TestClient) -> None:
     assert (b["field"], b["segments"], b["tangents"], b["circles"]) == ("speed", ["L2"], [0], [])
 
 
+def test_api_a_gait_too_slow_suggests_the_apis_field(client: TestClient) -> None:
+    b = body_of(client.post("/api/check", json={"graph": fig2(), "gait": "gallop"}))
+    assert "too slow for a gallop" in b["error"] and b["error"].endswith('use "gait": "auto"')
+    assert "--" not in b["error"] and b["field"] == "speed"
+
+
 def test_api_an_obstacle_coordinate_of_400_digits_is_a_400(client: TestClient) -> None:
     raw = f'{{"points": [[0, 0], [8, 0]], "obstacles": [{{"center": [4, {HUGE}], "radius": 1}}]}}'
     b = body_of(client.post("/api/route", content=raw,

@@ -218,12 +218,20 @@ def walk_spec(req: Any, fields: tuple[str, ...] = WALK_FIELDS) -> WalkSpec:
     return spec
 
 
+#: How the API calls the walk's fields where the library words them for the command line.
+WALK_WORDS: Words = {"gait": '"gait": "auto"'}
+
+
 def make_walk(spec: WalkSpec):  # -> Animation
     from quadwalk.animate import walk
 
-    return walk(
-        spec.graph, speed=spec.speed, gait=spec.gait, fps=WALK_FPS, laps=spec.laps, size=spec.size
-    )
+    try:
+        return walk(
+            spec.graph, speed=spec.speed, gait=spec.gait, fps=WALK_FPS, laps=spec.laps,
+            size=spec.size,
+        )  # fmt: skip
+    except InputError as e:
+        raise e.reworded(WALK_WORDS) from None
 
 
 def summary(spec: WalkSpec, anim: Any) -> dict[str, Any]:
