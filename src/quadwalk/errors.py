@@ -21,14 +21,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Union
 
 #: A field's key: names and 0-based list indices from the outermost in,
 #: e.g. ``("circles", 2, "radius")``; ``("via", 1)`` for the first waypoint.
-FieldKey = tuple[Union[str, int], ...]  # noqa: UP007  (a runtime alias: Python 3.10 too)
+FieldKey = tuple[str | int, ...]
 #: How an edge words fields: head of the key -> text, where ``{}`` takes the
 #: key's indices in order (``"points[{}]"``), or a function of the indices.
-Words = Mapping[str, Union[str, Callable[..., str]]]  # noqa: UP007
+Words = Mapping[str, str | Callable[..., str]]
 
 #: Kinds of object a message may name (:class:`Ref`).
 REF_KINDS = ("circle", "tangent", "segment", "point", "obstacle")

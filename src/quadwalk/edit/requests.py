@@ -53,9 +53,9 @@ def number_field(value: Any, key: Name | str, lo: float, hi: float) -> float:
     return number(value, key if isinstance(key, Name) else field(key), lo, hi)
 
 
-#: How the API calls a route planner's fields (``via`` k is ``points[k]``), for
-#: a request of ``n`` points.
 def route_words(n: int) -> Words:
+    """How the API calls the route planner's fields for a request of ``n`` points
+    (``via`` k is ``points[k]``), where the library words them as the command line."""
     return {
         "start": "points[0]", "goal": f"points[{n - 1}]", "via": "points[{}]",
         "poses": "the points", "min_radius": "min_radius", "margin": "margin",
