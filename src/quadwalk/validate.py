@@ -37,12 +37,12 @@ def shown(v: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def is_number(v: Any) -> bool:
-    """Whether ``v`` is an int or float (not a bool) of magnitude below :data:`HUGE`,
-    finite; huge integers are compared as integers, never converted."""
+def is_number(v: Any, limit: float = HUGE) -> bool:
+    """Whether ``v`` is an int or float (not a bool) of magnitude below ``limit``
+    (at most the float range): huge integers are compared as integers, never converted."""
     if isinstance(v, bool) or not isinstance(v, int | float):
         return False
-    return -HUGE < v < HUGE  # False for NaN and infinities
+    return -limit < v < limit  # False for NaN and infinities
 
 
 def number(

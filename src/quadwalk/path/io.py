@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path as FilePath
@@ -41,7 +42,7 @@ def _number(value: Any, where: str, field: FieldKey | None = None, objects: Any 
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InputError(f"{where} must be a number, got {json.dumps(value)}", field=field,
                          objects=objects)  # fmt: skip
-    if not is_number(value):  # compared, not converted: float() of 10**400 overflows
+    if not is_number(value, sys.float_info.max):  # compared: float() of 10**400 overflows
         got = "an integer beyond 1e308" if isinstance(value, int) else value
         raise InputError(f"{where} must be a finite number, got {got}", field=field,
                          objects=objects)  # fmt: skip
