@@ -155,6 +155,17 @@ def test_an_obstacle_number_of_400_digits_is_refused_unconverted() -> None:
     assert e.value.field.key == ("obstacles", 1) and e.value.objects == (obstacle_ref(1),)
 
 
+def test_a_walk_over_budget_names_the_argument_to_blame() -> None:
+    from quadwalk.budget import Budget, BudgetError
+    from quadwalk.walkspec import walk_spec
+
+    path = build_path(path_graph_from_dict(fig2()))
+    with pytest.raises(BudgetError) as e:
+        walk_spec(path, laps=1e4, budget=Budget(1e5), names={"laps": "--laps"})
+    assert str(e.value).startswith("--laps 10000: the walk would be")
+    assert e.value.field.key == ("laps",)
+
+
 # ------------------------------------------------------------------ the API's fields
 
 

@@ -116,22 +116,22 @@ class Budget:
         return f"{self.max_frames:.3g} frames / {format_bytes(self.max_memory)}"
 
     def check(
-        self, what: str, frames: float, memory: float, detail: str = "", *, verb: str = ""
+        self, what: str | Name, frames: float, memory: float, detail: str = "", *, verb: str = ""
     ) -> None:
         """Raise :class:`BudgetError` if ``frames`` or ``memory`` (bytes) is over budget.
 
         The message reads ``WHAT: the walk would be F frames (DETAIL, about
         M); the budget is ...``; ``what`` names the argument to blame, ``verb``
-        replaces "the walk would be".
+        replaces "the walk would be"; a :class:`~quadwalk.errors.Name` is the field at fault.
         """
         if frames <= self.max_frames and memory <= self.max_memory:
             return
         inner = ", ".join(x for x in (detail, f"about {format_bytes(memory)}") if x)
         hint = f" ({self.hint})" if self.hint else ""
         raise BudgetError(
-            f"{what}: {verb or 'the walk would be'} {frames:.2g} frames ({inner}); "
+            what, f": {verb or 'the walk would be'} {frames:.2g} frames ({inner}); "
             f"the budget is {self.describe()}{hint}"
-        )
+        )  # fmt: skip
 
 
 #: No limits, for internal probes (turning radius, top speed) of known small size.

@@ -85,7 +85,7 @@ class WalkSpec:
     grid_points: int
     memory: float  # estimated peak bytes
     budget: Budget
-    blame: str  # the argument a refusal names, e.g. "--laps 1e+09"
+    blame: Name  # the argument a refusal names, e.g. "--laps 1e+09" (key "laps")
     detail: str  # duration, distance and frame rate, for a refusal
 
 
@@ -331,9 +331,9 @@ def _blame(
     duration: float,
     lam_max: float,
     label: Mapping[str, str],
-) -> str:
+) -> Name:
     """The argument that makes a walk too big: the one furthest from an ordinary walk
-    (one lap of a 100 m path at 1 m/s and 60 fps, a dog of size 1)."""
+    (one lap of a 100 m path at 1 m/s and 60 fps, a dog of size 1), with its value."""
     mean_v = distance / duration
     ordinary_lam = float(longest_stride(g, 1.0, HIP_HEIGHT * size))
     constant = isinstance(speed, int | float | np.integer | np.floating)
@@ -348,4 +348,5 @@ def _blame(
         "path": (path.total_length / 100.0, f"{label['path']} ({path.total_length:.3g} m long)"),
         "size": (1.0 / size, f"{label['size']} {size:g}"),
     }
-    return max(factors.values(), key=lambda f: f[0])[1]
+    key = max(factors, key=lambda k: factors[k][0])
+    return Name(key, factors[key][1])
