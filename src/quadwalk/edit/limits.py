@@ -41,6 +41,11 @@ SHUTDOWN_GRACE_SECONDS = 1.0
 MAX_OBSTACLES = 200
 #: Most points of one route request.
 MAX_ROUTE_POINTS = 50
+#: Turning radii a route request may ask, metres (the planner takes up to its MAX_RADIUS).
+MIN_RADIUS_RANGE = (1e-3, 100.0)
+#: Margins (half-width plus clearance) a route request may ask, metres; and its default.
+MARGIN_RANGE = (0.0, 10.0)
+DEFAULT_MARGIN = 0.2
 #: Gaits a walk request may name: the library's, and "auto".
 GAITS = (AUTO, *GAIT_PATTERNS)
 #: Speeds a walk request may ask, m/s (the gaits' own limits refuse more within it).

@@ -20,16 +20,19 @@ from starlette.requests import Request
 from quadwalk.edit.errors import BodyTooLargeError
 from quadwalk.edit.limits import (
     CAMERAS,
+    DEFAULT_MARGIN,
     DOG_SIZES,
     GAITS,
     HEIGHT_RANGE,
     LAPS_RANGE,
+    MARGIN_RANGE,
     MAX_CIRCLES,
     MAX_OBSTACLES,
     MAX_RENDER_SECONDS,
     MAX_ROUTE_POINTS,
     MAX_SPEED_KNOTS,
     MAX_WALK_SECONDS,
+    MIN_RADIUS_RANGE,
     RENDER_FIELDS,
     ROUTE_FIELDS,
     SPEED_RANGE,
@@ -165,6 +168,10 @@ class WalkSpec:
         return self.distance / self.duration
 
 
+#: Largest arc length of a speed profile's knot, metres.
+MAX_KNOT_S = 1e6
+
+
 def speed_field(value: Any) -> float | tuple[tuple[float, float], ...]:
     """``speed``: m/s, or a profile ``[[s, V], ...]`` of 2 to MAX_SPEED_KNOTS knots
     (arc length metres, increasing; m/s), linear between them."""
@@ -181,7 +188,7 @@ def speed_field(value: Any) -> float | tuple[tuple[float, float], ...]:
             raise InputError(
                 f"speed[{i}] must be [s, V] (metres, m/s), got {shown(k)}", field=("speed", i)
             )
-        s = number_field(k[0], field("speed", i), 0.0, 1e6)
+        s = number_field(k[0], field("speed", i), 0.0, MAX_KNOT_S)
         v = number_field(k[1], field("speed", i), *SPEED_RANGE)
         if knots and s <= knots[-1][0]:
             raise InputError(f"speed[{i}]: knot positions must increase, got {s:g} m after "
@@ -264,7 +271,8 @@ def route_doc(
 ) -> dict[str, Any]:
     """Validate a route request and generate its path graph (see :class:`RouteRequest`)."""
     from quadwalk.path import path_graph_to_dict
-    from quadwalk.route.plan import plan_route
+    from quadwalk.route.obstacles import MAX_COORD
+    from quadwalk.route.plan import MAX_HEADING_DEG, plan_route
 
     if not isinstance(req, dict):
         raise InputError('expected a JSON object {"points": [[x, y], ...], "min_radius", ...}')
@@ -286,10 +294,10 @@ def route_doc(
         numbers = numbers and all(isinstance(v, int | float) and not isinstance(v, bool) for v in p)
         if not numbers:
             raise InputError(
-                f"points[{i}] must be [x, y] in metres within 1e6, got {shown(p)}",
+                f"points[{i}] must be [x, y] in metres within {MAX_COORD:g}, got {shown(p)}",
                 field=("points", i), objects=(Ref("point", i),),
             )  # fmt: skip
-        x, y = (number_field(v, field("points", i), -1e6, 1e6) for v in p)
+        x, y = (number_field(v, field("points", i), -MAX_COORD, MAX_COORD) for v in p)
         points.append((x, y))
     for i in range(1, len(points)):
         if points[i] == points[i - 1]:
@@ -297,7 +305,7 @@ def route_doc(
                 f"points[{i}] repeats points[{i - 1}]: nothing to route between them",
                 field=("points", i), objects=(Ref("point", i - 1), Ref("point", i)),
             )  # fmt: skip
-    radius = number_field(req.get("min_radius", 1.0), "min_radius", 1e-3, 100.0)
+    radius = number_field(req.get("min_radius", 1.0), "min_radius", *MIN_RADIUS_RANGE)
     corners = req.get("corners", False)
     if not isinstance(corners, bool):
         raise InputError(field("corners"), f" must be true or false, got {shown(corners)}")
@@ -306,7 +314,8 @@ def route_doc(
         if req.get(key) is None:
             headings.append(math.atan2(b[1] - a[1], b[0] - a[0]))
         else:
-            headings.append(math.radians(number_field(req[key], key, -1e6, 1e6)))
+            deg = number_field(req[key], key, -MAX_HEADING_DEG, MAX_HEADING_DEG)
+            headings.append(math.radians(deg))
     obstacles = None
     if req.get("obstacles") is not None:
         from quadwalk.route.obstacles import obstacles_from_json
@@ -317,7 +326,8 @@ def route_doc(
             )
         if req["obstacles"]:
             obstacles = obstacles_from_json(req["obstacles"])
-    margin = 0.2 if req.get("margin") is None else number_field(req["margin"], "margin", 0.0, 10.0)
+    margin = req.get("margin")
+    margin = DEFAULT_MARGIN if margin is None else number_field(margin, "margin", *MARGIN_RANGE)
     start, goal = (*points[0], headings[0]), (*points[-1], headings[1])
     try:
         plan = plan_route(

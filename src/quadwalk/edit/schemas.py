@@ -13,11 +13,17 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from quadwalk.edit.limits import (
     CAMERAS,
+    DEFAULT_MARGIN,
     DOG_SIZES,
     GAITS,
     HEIGHT_RANGE,
     LAPS_RANGE,
+    MARGIN_RANGE,
     MAX_CIRCLES,
+    MAX_ROUTE_POINTS,
+    MAX_SPEED_KNOTS,
+    MIN_RADIUS_RANGE,
+    SPEED_RANGE,
     WIDTH_RANGE,
 )
 
@@ -55,8 +61,8 @@ class WalkRequest(BaseModel):
     graph: GraphDoc
     speed: float | list[tuple[float, float]] = Field(
         1.0,
-        description="m/s (0.05..10), or a profile [[s, V], ...]: arc length metres "
-        "(increasing) and m/s, linear between 2 to 50 knots",
+        description=f"m/s ({SPEED_RANGE[0]:g}..{SPEED_RANGE[1]:g}), or a profile [[s, V], ...]: "
+        f"arc length metres (increasing) and m/s, linear between 2 to {MAX_SPEED_KNOTS} knots",
     )
     gait: Literal[GAITS] = Field(  # type: ignore[valid-type]
         "auto", description="auto: chosen along the walk by speed (Froude number)"
@@ -86,9 +92,12 @@ class RouteRequest(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     points: list[tuple[float, float]] = Field(
-        min_length=2, max_length=50, description="start, waypoints..., goal; metres"
+        min_length=2, max_length=MAX_ROUTE_POINTS, description="start, waypoints..., goal; metres"
     )
-    min_radius: float = Field(1.0, ge=1e-3, le=100, description="smallest turning radius, metres")
+    min_radius: float = Field(
+        1.0, ge=MIN_RADIUS_RANGE[0], le=MIN_RADIUS_RANGE[1],
+        description="smallest turning radius, metres",
+    )  # fmt: skip
     corners: bool = Field(
         False, description="keep the polyline and round its corners, instead of the shortest route"
     )
@@ -104,7 +113,10 @@ class RouteRequest(BaseModel):
         "{'polygon': [[x, y], ...]} to route around (the format of `quadwalk route --obstacles`)",
     )
     margin: float = Field(
-        0.2, ge=0, le=10, description="dog half-width plus clearance kept from obstacles, metres"
+        DEFAULT_MARGIN,
+        ge=MARGIN_RANGE[0],
+        le=MARGIN_RANGE[1],
+        description="dog half-width plus clearance kept from obstacles, metres",
     )
 
 
