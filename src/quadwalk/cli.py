@@ -228,7 +228,10 @@ def cmd_export(args: argparse.Namespace) -> int:
     if kind not in (".glb", ".bvh"):
         raise InputError(f"{out}: unknown output type {out.suffix!r} (use .glb or .bvh)")
     if kind == ".glb" and (args.units not in (None, "m") or args.up not in (None, "y")):
-        raise InputError("glTF is always metres and Y-up: --units/--up apply to .bvh only")
+        raise InputError(
+            "glTF is always metres and Y-up: --units/--up apply to .bvh only",
+            field="units" if args.units not in (None, "m") else "up",
+        )
     anim = load_animation(args.file, budget=cli_budget(args))
     if kind == ".glb":
         from quadwalk.export.gltf import export_gltf

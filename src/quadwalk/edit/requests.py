@@ -4,6 +4,9 @@ A body is read with a size limit, decoded as strict JSON (no NaN, no
 Infinity, no integer the float range cannot hold), and validated by the
 library's own parsers, so that a bad body is a 4xx naming the field and never
 a 500. Every number goes through :func:`number_field`, whatever its size.
+Where the library words a field as the command line does (``--via #2``), the
+API words the same error from a table (:func:`route_words`, :data:`WALK_WORDS`:
+``points[2]``); the error's field and objects are data, never read from text.
 """
 
 from __future__ import annotations
