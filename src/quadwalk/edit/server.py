@@ -21,9 +21,10 @@ docs at ``/docs`` with Swagger UI vendored in ``static/swagger``):
 
 Each concern is one router (:func:`pages_router`, :func:`examples_router`,
 :func:`path_router`, :func:`walk_router`, :func:`render_router`,
-:func:`route_router`) reading what it shares from ``app.state``; :func:`create_app`
-puts them together. Who may call them is decided before routing (:mod:`quadwalk.edit.guard`: Host,
-Origin, content type, token); what a body may ask is bounded
+:func:`route_router`) reading what it shares from ``app.state``;
+:func:`create_app` puts them together. Who may call them is decided before
+routing (:mod:`quadwalk.edit.guard`: Host, Origin, content type, token); what
+a body may ask is bounded
 (:mod:`quadwalk.edit.limits`). Every refusal is a 4xx with ``{"error", "field",
 "circles", "tangents", "segments", "obstacles"}`` (:mod:`quadwalk.edit.errors`);
 a bug is a JSON 500 that leaves the connection usable. Stopping the server
