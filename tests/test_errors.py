@@ -7,6 +7,7 @@ from the error's data (nothing parses the text: see test_architecture).
 
 from __future__ import annotations
 
+import json
 import math
 import pickle
 
@@ -117,6 +118,22 @@ def test_a_negative_radius_names_its_field_and_circle() -> None:
         path_graph_from_dict(doc)
     assert str(e.value) == "C3: radius must be > 0, got -1"
     assert e.value.field.key == ("circles", 2, "radius") and e.value.objects == (circle_ref(2),)
+
+
+def test_a_file_error_keeps_its_data_and_the_cli_prints_its_line(tmp_path, capsys) -> None:
+    from quadwalk.cli import main
+    from quadwalk.path import load_path_graph
+
+    doc = fig2()
+    doc["circles"][2]["radius"] = -1
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(doc))
+    with pytest.raises(InputError) as e:
+        load_path_graph(f)
+    assert str(e.value) == f"{f}: C3: radius must be > 0, got -1"
+    assert e.value.field.key == ("circles", 2, "radius") and e.value.objects == (circle_ref(2),)
+    assert main(["path", str(f)]) == 2
+    assert capsys.readouterr().err == f"quadwalk: error: {f}: C3: radius must be > 0, got -1\n"
 
 
 def test_an_impossible_tangent_names_both_circles_and_the_tangent() -> None:
