@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from quadwalk.budget import CLI_HINT, Budget, parse_frames, parse_memory
-from quadwalk.errors import InputError
+from quadwalk.errors import InputError, Name
 from quadwalk.gait.patterns import GAITS
 from quadwalk.path import Path, PathGraph, build_path, load_path_graph
 from quadwalk.path.graph import SENSE_NAMES, sense_warnings
@@ -38,7 +38,7 @@ def read_path_file(file: FilePath) -> tuple[PathGraph, Path]:
     try:
         return graph, build_path(graph)
     except InputError as e:
-        raise InputError(f"{file}: {e}") from None
+        raise e.prefixed(f"{file}: ") from None
 
 
 def path_summary(graph: PathGraph, path: Path) -> str:
@@ -73,13 +73,13 @@ MAX_SAMPLES = 10_000_000  # rows of --samples; beyond this a step is a typo
 def write_samples(path: Path, out: FilePath, step: float) -> int:
     """Write ``s,x,y,heading,curvature,label`` rows every ``step`` metres."""
     if not (step > 0 and np.isfinite(step)):
-        raise InputError(f"--step must be a positive number, got {step}")
+        raise InputError(Name("step", "--step"), f" must be a positive number, got {step}")
     L = path.total_length
     if L / step > MAX_SAMPLES:
         raise InputError(
-            f"--step {step:g} would write {L / step:.3g} samples of a {L:.3g} m path "
-            f"(at most {MAX_SAMPLES:.0e}); use a larger step"
-        )
+            Name("step", "--step"), f" {step:g} would write {L / step:.3g} samples of a "
+            f"{L:.3g} m path (at most {MAX_SAMPLES:.0e}); use a larger step"
+        )  # fmt: skip
     s = np.arange(0.0, L, step)
     s = np.append(s, L) if (s.size == 0 or s[-1] < L) and not path.closed else s
     pts = path.evaluate(s)
@@ -232,7 +232,10 @@ def cmd_export(args: argparse.Namespace) -> int:
     if kind not in (".glb", ".bvh"):
         raise InputError(f"{out}: unknown output type {out.suffix!r} (use .glb or .bvh)")
     if kind == ".glb" and (args.units not in (None, "m") or args.up not in (None, "y")):
-        raise InputError("glTF is always metres and Y-up: --units/--up apply to .bvh only")
+        raise InputError(
+            "glTF is always metres and Y-up: --units/--up apply to .bvh only",
+            field="units" if args.units not in (None, "m") else "up",
+        )
     anim = load_animation(args.file, budget=cli_budget(args))
     if kind == ".glb":
         from quadwalk.export.gltf import export_gltf
@@ -323,7 +326,9 @@ def cmd_route(args: argparse.Namespace) -> int:
     for name in ("half_width", "clearance"):
         v = getattr(args, name)
         if not (np.isfinite(v) and v >= 0):
-            raise InputError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
+            raise InputError(
+                Name(name, f"--{name.replace('_', '-')}"), f" must be a finite number >= 0, got {v}"
+            )
     obstacles = load_obstacles(args.obstacles) if args.obstacles else None
     plan = plan_route(
         start,
@@ -555,9 +560,9 @@ def _option(parse: Any) -> Any:
 
     def convert(text: str) -> Any:
         try:
-            return parse(text, "value")
+            return parse(text, Name("value", "the value"))
         except InputError as e:
-            raise argparse.ArgumentTypeError(str(e).removeprefix("value ")) from None
+            raise argparse.ArgumentTypeError(str(e)) from None
 
     return convert
 

@@ -11,7 +11,21 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from quadwalk.edit.limits import MAX_CIRCLES
+from quadwalk.edit.limits import (
+    CAMERAS,
+    DEFAULT_MARGIN,
+    DOG_SIZES,
+    GAITS,
+    HEIGHT_RANGE,
+    LAPS_RANGE,
+    MARGIN_RANGE,
+    MAX_CIRCLES,
+    MAX_ROUTE_POINTS,
+    MAX_SPEED_KNOTS,
+    MIN_RADIUS_RANGE,
+    SPEED_RANGE,
+    WIDTH_RANGE,
+)
 
 
 class CircleDoc(BaseModel):
@@ -47,22 +61,30 @@ class WalkRequest(BaseModel):
     graph: GraphDoc
     speed: float | list[tuple[float, float]] = Field(
         1.0,
-        description="m/s (0.05..10), or a profile [[s, V], ...]: arc length metres "
-        "(increasing) and m/s, linear between 2 to 50 knots",
+        description=f"m/s ({SPEED_RANGE[0]:g}..{SPEED_RANGE[1]:g}), or a profile [[s, V], ...]: "
+        f"arc length metres (increasing) and m/s, linear between 2 to {MAX_SPEED_KNOTS} knots",
     )
-    gait: Literal["auto", "walk", "trot", "pace", "canter", "gallop", "transverse-gallop"] = Field(
+    gait: Literal[GAITS] = Field(  # type: ignore[valid-type]
         "auto", description="auto: chosen along the walk by speed (Froude number)"
     )
-    size: float = Field(1.0, ge=0.2, le=5.0, description="1 = Labrador, withers 0.57 m")
-    laps: float = Field(1.0, ge=0.05, le=50.0, description="closed graphs only; else ignored")
+    size: float = Field(
+        1.0, ge=DOG_SIZES[0], le=DOG_SIZES[1], description="1 = Labrador, withers 0.57 m"
+    )
+    laps: float = Field(
+        1.0, ge=LAPS_RANGE[0], le=LAPS_RANGE[1], description="closed graphs only; else ignored"
+    )
 
 
 class RenderRequest(WalkRequest):
     """A walk request and the video wanted."""
 
-    width: int = Field(640, ge=64, le=1920, multiple_of=2, description="pixels")
-    height: int = Field(360, ge=64, le=1080, multiple_of=2, description="pixels")
-    camera: Literal["follow", "chase", "top", "fixed"] = "follow"
+    width: int = Field(
+        640, ge=WIDTH_RANGE[0], le=WIDTH_RANGE[1], multiple_of=2, description="pixels"
+    )
+    height: int = Field(
+        360, ge=HEIGHT_RANGE[0], le=HEIGHT_RANGE[1], multiple_of=2, description="pixels"
+    )
+    camera: Literal[CAMERAS] = "follow"  # type: ignore[valid-type]
 
 
 class RouteRequest(BaseModel):
@@ -70,9 +92,12 @@ class RouteRequest(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     points: list[tuple[float, float]] = Field(
-        min_length=2, max_length=50, description="start, waypoints..., goal; metres"
+        min_length=2, max_length=MAX_ROUTE_POINTS, description="start, waypoints..., goal; metres"
     )
-    min_radius: float = Field(1.0, ge=1e-3, le=100, description="smallest turning radius, metres")
+    min_radius: float = Field(
+        1.0, ge=MIN_RADIUS_RANGE[0], le=MIN_RADIUS_RANGE[1],
+        description="smallest turning radius, metres",
+    )  # fmt: skip
     corners: bool = Field(
         False, description="keep the polyline and round its corners, instead of the shortest route"
     )
@@ -88,7 +113,10 @@ class RouteRequest(BaseModel):
         "{'polygon': [[x, y], ...]} to route around (the format of `quadwalk route --obstacles`)",
     )
     margin: float = Field(
-        0.2, ge=0, le=10, description="dog half-width plus clearance kept from obstacles, metres"
+        DEFAULT_MARGIN,
+        ge=MARGIN_RANGE[0],
+        le=MARGIN_RANGE[1],
+        description="dog half-width plus clearance kept from obstacles, metres",
     )
 
 
