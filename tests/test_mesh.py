@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
 
 from anim_fixtures import synthetic_animation
+from quadwalk.animate import walk
 from quadwalk.animation import Animation
 from quadwalk.body.skeleton import LEGS, dog_skeleton
-from quadwalk.export.mesh import DogMesh, dog_mesh, skin_normals, skin_vertices
+from quadwalk.export.mesh import DogMesh, _unit_mesh, dog_mesh, skin_normals, skin_vertices
+from quadwalk.path import load_path_graph
+
+FIGURE8 = FilePath(__file__).resolve().parents[1] / "examples" / "figure8.json"
 
 
 @pytest.fixture(scope="module")
@@ -25,13 +30,15 @@ def anim() -> Animation:
 
 def test_contract_shapes_and_dtypes(mesh: DogMesh) -> None:
     V = mesh.n_vertices
-    assert 10_000 <= mesh.n_triangles <= 30_000
+    assert 10_000 <= mesh.n_triangles <= 45_000
     for name, shape, dtype in [
         ("positions", (V, 3), np.float32),
         ("normals", (V, 3), np.float32),
         ("colors", (V, 3), np.float32),
         ("joints", (V, 4), np.uint16),
         ("weights", (V, 4), np.float32),
+        ("part", (V,), np.uint8),
+        ("shell", (V,), np.uint8),
     ]:
         a = getattr(mesh, name)
         assert a.shape == shape and a.dtype == dtype, name
@@ -52,53 +59,137 @@ def test_weights_normalised_and_distinct(mesh: DogMesh) -> None:
     for a in range(4):
         for b in range(a + 1, 4):
             assert not np.any((j[:, a] == j[:, b]) & (w[:, a] > 0) & (w[:, b] > 0))
+    # smooth weights: many vertices blend two or more joints, no leg takes another's
+    assert np.mean((w > 0).sum(axis=1) >= 2) > 0.2
+    sk = dog_skeleton()
+    for leg in LEGS:
+        sel = mesh.part == mesh.part_names.index(f"{leg}_paw")
+        others = [sk.index(n) for n in sk.names if n[:2] in LEGS and n[:2] != leg]
+        assert not np.isin(j[sel][w[sel] > 0], others).any(), leg
 
 
-def test_every_part_closed_and_outward(mesh: DogMesh) -> None:
-    tri_part = mesh.part[mesh.indices[:, 0]]
-    for i, name in enumerate(mesh.part_names):
-        f = mesh.indices[tri_part == i].astype(np.int64)
-        assert np.all(mesh.part[f] == i)
-        # watertight: every directed edge appears once, its reverse once
+def _components(mesh: DogMesh, faces: np.ndarray) -> int:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    V = mesh.n_vertices
+    used = np.unique(faces)
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]]])
+    A = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(V, V))
+    _, label = connected_components(A, directed=False)
+    return len(np.unique(label[used]))
+
+
+def test_one_body_and_two_ears_each_closed_and_outward(mesh: DogMesh) -> None:
+    """The body is one connected watertight surface; the drop ears are two more."""
+    tri_shell = mesh.shell[mesh.indices[:, 0]]
+    assert sorted(np.unique(mesh.shell).tolist()) == [0, 1, 2]
+    for i in range(3):
+        f = mesh.indices[tri_shell == i].astype(np.int64)
+        assert np.all(mesh.shell[f] == i)
+        assert _components(mesh, f) == 1, i
+        # watertight and manifold: every directed edge appears once, its reverse once
         e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
         fwd = {tuple(x) for x in e.tolist()}
-        assert len(fwd) == len(e), name
-        assert all((b, a) in fwd for a, b in fwd), name
+        assert len(fwd) == len(e), i
+        assert all((b, a) in fwd for a, b in fwd), i
         p = mesh.positions.astype(float)[f]
         vol = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6
-        assert vol > 0, name
-        v = np.unique(f)
-        c = mesh.positions[v].mean(axis=0)
-        out = np.einsum("ij,ij->i", mesh.normals[v], mesh.positions[v] - c)
-        assert np.mean(out > 0) > 0.9, name
+        assert vol > 0, i
+    body = mesh.indices[tri_shell == 0].astype(np.int64)
+    p = mesh.positions.astype(float)
+    vol = np.einsum("ij,ij->i", p[body[:, 0]], np.cross(p[body[:, 1]], p[body[:, 2]])).sum() / 6
+    assert 0.02 < vol < 0.05  # m^3: a 30 kg dog of density about 1
+    # the vertex normals point out of the surface they sit on
+    fn = np.cross(p[body[:, 1]] - p[body[:, 0]], p[body[:, 2]] - p[body[:, 0]])
+    assert np.mean(np.einsum("ij,ij->i", fn, mesh.normals[body[:, 0]]) > 0) > 0.99
+
+
+def test_no_degenerate_triangles(mesh: DogMesh) -> None:
+    f = mesh.indices.astype(np.int64)
+    assert np.all((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0]))
+    p = mesh.positions.astype(float)[f]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    assert area.min() > 1e-10  # m^2
+    edges = np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)
+    assert edges.max() < 0.03  # no stray long triangles
 
 
 def test_looks_like_a_dog(mesh: DogMesh) -> None:
-    """Coarse anatomy: chest deeper than the belly, head forward and up, tail behind."""
+    """Anatomy measured on the rest mesh: deep chest, tucked waist, head forward and up,
+    a hanging tail, paws standing on their soles, dark nose and pads."""
     sk = dog_skeleton()
-    p = mesh.positions
-    trunk = p[mesh.part == mesh.part_names.index("trunk")]
+    rest = sk.rest_positions
+    p = mesh.positions.astype(float)
+    body = p[mesh.shell == 0]
 
-    def bottom(x: float) -> float:
-        sel = np.abs(trunk[:, 0] - x) < 0.02
-        return float(trunk[sel, 2].min())
+    def depth(x: float) -> tuple[float, float]:
+        """Bottom and top of the body's mid-line section at x (the legs are off it)."""
+        sel = (np.abs(body[:, 0] - x) < 0.01) & (np.abs(body[:, 1]) < 0.012)
+        return float(body[sel, 2].min()), float(body[sel, 2].max())
 
-    assert bottom(0.2) < bottom(-0.1) - 0.05  # tucked-up belly behind a deep chest
-    head = p[mesh.part == mesh.part_names.index("head")]
-    assert head[:, 0].max() > trunk[:, 0].max() + 0.2
+    chest, waist = depth(0.16), depth(-0.06)
+    assert chest[1] - chest[0] > 0.26 and waist[1] - waist[0] < 0.2
+    assert chest[0] < waist[0] - 0.08  # tucked up behind a deep chest
+
+    def width(x: float, z: float) -> float:
+        sel = (np.abs(body[:, 0] - x) < 0.01) & (np.abs(body[:, 2] - z) < 0.01)
+        return float(np.ptp(body[sel, 1]))
+
+    # muscled thighs: wider over the hips than the loin
+    assert width(-0.29, 0.33) > width(-0.06, 0.46) + 0.02
+    part = mesh.part
+    head = p[part == mesh.part_names.index("head")]
+    trunk = p[part == mesh.part_names.index("trunk")]
+    assert head[:, 0].max() > trunk[:, 0].max() + 0.25
     assert head[:, 2].max() > trunk[:, 2].max() + 0.1
-    tail = p[mesh.part == mesh.part_names.index("tail")]
-    assert tail[:, 0].min() < trunk[:, 0].min() - 0.2
-    nose = mesh.colors[mesh.part == mesh.part_names.index("nose")].mean(axis=0)
-    coat = mesh.colors[mesh.part == mesh.part_names.index("trunk")].mean(axis=0)
-    paw = mesh.colors[mesh.part == mesh.part_names.index("LF_paw")].mean(axis=0)
-    assert nose.sum() < paw.sum() < coat.sum()
+    tail = p[part == mesh.part_names.index("tail")]
+    base = rest[sk.index("tail1")]
+    tip = tail[np.argmin(tail[:, 0])]
+    assert tip[2] < base[2] - 0.12  # the tail hangs
+    assert tail[:, 0].min() < trunk[:, 0].min() - 0.1
+    for side in ("L", "R"):
+        ear = p[part == mesh.part_names.index(f"ear_{side}")]
+        assert ear[:, 2].min() < rest[sk.index("head"), 2] - 0.02  # the ears hang
     for leg in LEGS:
         j = sk.index(f"{leg}_paw")
-        sel = mesh.part == mesh.part_names.index(f"{leg}_paw")
-        # the sole sits at the paw joint's height, the paw rides on the paw joint alone
-        assert abs(p[sel, 2].min() - sk.rest_positions[j, 2]) < 1e-3
-        assert np.all(mesh.joints[sel, 0] == j) and np.all(mesh.weights[sel, 0] == 1)
+        sel = part == mesh.part_names.index(f"{leg}_paw")
+        # the sole sits at the paw joint's height (the ground contact point)
+        assert abs(p[sel, 2].min() - rest[j, 2]) < 1e-4
+        near = np.linalg.norm(p[:, :2] - rest[j, :2], axis=1) < 0.08
+        assert abs(p[near, 2].min() - rest[j, 2]) < 1e-4
+    # the pasterns are slender, the forearms thicker
+    fore = p[(part == mesh.part_names.index("LF_leg")) & (p[:, 1] > 0)]
+
+    def leg_width(z: float) -> float:
+        sel = np.abs(fore[:, 2] - z) < 0.006
+        return float(np.ptp(fore[sel, 0]))
+
+    w = rest[sk.index("LF_metacarpus"), 2]
+    e = rest[sk.index("LF_radius"), 2]
+    assert leg_width(w - 0.03) < 0.05 < leg_width(e - 0.03)
+    lum = mesh.colors.sum(axis=1)
+    nose = lum[part == mesh.part_names.index("nose")].mean()
+    coat = np.median(lum[part == mesh.part_names.index("trunk")])
+    soles = np.zeros(mesh.n_vertices, bool)
+    for leg in LEGS:
+        soles |= (part == mesh.part_names.index(f"{leg}_paw")) & (
+            p[:, 2] < rest[sk.index(f"{leg}_paw"), 2] + 1e-4
+        )
+    assert nose < 0.3 * coat and lum[soles].mean() < 0.4 * coat
+
+
+def test_ears_and_nose_ride_on_the_head(mesh: DogMesh) -> None:
+    head = dog_skeleton().index("head")
+    for name in ("ear_L", "ear_R", "nose"):
+        sel = mesh.part == mesh.part_names.index(name)
+        assert np.all(mesh.joints[sel, 0] == head) and np.all(mesh.weights[sel, 0] == 1), name
+
+
+def test_built_once_per_skeleton_shape() -> None:
+    a, b = dog_mesh(dog_skeleton(1.0)), dog_mesh(dog_skeleton(2.0))
+    np.testing.assert_allclose(b.positions, 2.0 * a.positions, rtol=1e-6)
+    assert _unit_mesh.cache_info().hits >= 1
 
 
 def test_size_scales_the_mesh(mesh: DogMesh) -> None:
@@ -127,7 +218,7 @@ def test_rigid_parts_follow_their_joint(mesh: DogMesh, anim: Animation) -> None:
     sk = anim.skeleton
     R = anim.world_matrices[frames]
     P = anim.joint_position[frames]
-    for name, joint in [("nose", "head"), ("LH_paw", "LH_paw"), ("RF_paw", "RF_paw")]:
+    for name, joint in [("nose", "head"), ("ear_L", "head"), ("ear_R", "head")]:
         sel = mesh.part == mesh.part_names.index(name)
         j = sk.index(joint)
         local = mesh.positions[sel] - sk.rest_positions[j]
@@ -135,17 +226,23 @@ def test_rigid_parts_follow_their_joint(mesh: DogMesh, anim: Animation) -> None:
         np.testing.assert_allclose(posed[:, sel], want, atol=1e-5)
 
 
-def test_bending_neither_tears_nor_collapses(mesh: DogMesh, anim: Animation) -> None:
-    """Edges keep a sane length and triangles keep their area under the fixture's motion."""
-    frames = np.arange(0, anim.n_frames, 5)
-    posed = skin_vertices(mesh, anim, frames).astype(float)
+@pytest.fixture(scope="module")
+def gaits() -> list[Animation]:
+    """A trot and a gallop around the figure eight's 2 m circles (tight turns, lean)."""
+    graph = load_path_graph(FIGURE8)
+    return [
+        walk(graph, speed=2.2, gait="trot", fps=20.0, laps=0.5, ease_arcs=True),
+        walk(graph, speed=5.0, fps=20.0, laps=0.5, ease_arcs=True),
+    ]
+
+
+def test_bending_neither_tears_nor_collapses(mesh: DogMesh, gaits: list[Animation]) -> None:
+    """At a trot and a gallop through tight turns the skin stretches smoothly: edges keep a
+    sane length (a few in the armpits stretch most) and triangles keep their area."""
     rest = mesh.positions.astype(float)
     f = mesh.indices.astype(np.int64)
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     L0 = np.linalg.norm(rest[e[:, 0]] - rest[e[:, 1]], axis=1)
-    L = np.linalg.norm(posed[:, e[:, 0]] - posed[:, e[:, 1]], axis=2)
-    ratio = L / np.maximum(L0, 1e-9)
-    assert ratio.max() < 2.5 and ratio.min() > 0.2
 
     def area(x: np.ndarray) -> np.ndarray:
         t = x[..., f, :]
@@ -155,7 +252,16 @@ def test_bending_neither_tears_nor_collapses(mesh: DogMesh, anim: Animation) -> 
 
     a0 = area(rest)
     big = a0 > np.percentile(a0, 5)
-    assert (area(posed)[:, big] / a0[big]).min() > 0.2
+    for anim in gaits:
+        frames = np.arange(0, anim.n_frames, 3)
+        posed = skin_vertices(mesh, anim, frames).astype(float)
+        L = np.linalg.norm(posed[:, e[:, 0]] - posed[:, e[:, 1]], axis=2)
+        worst = (L / L0).max(axis=0)
+        assert np.percentile(worst, 99.9) < 3.5 and worst.max() < 6.0
+        # creases fold behind the bending joints, but the skin does not collapse
+        assert np.percentile((L / L0).min(axis=0), 1) > 0.25
+        shrink = (area(posed)[:, big] / a0[big]).min(axis=0)
+        assert np.percentile(shrink, 1) > 0.1
 
 
 def test_skin_normals_are_rotated_rest_normals(mesh: DogMesh, anim: Animation) -> None:

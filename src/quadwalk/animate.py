@@ -88,9 +88,12 @@ FOOTPRINT_Y = np.array([0.055, -0.055, 0.06, -0.06])
 CLEARANCE = 0.06  # peak swing height, size 1, metres
 HEAD_AIM = 0.9  # the head looks at the path this far ahead of itself, size 1, m
 NECK_SHARE = (0.35, 0.35, 0.30)  # how neck1, neck2, head split the head's turn
-TAIL_LAG = 0.12  # seconds of lag added per tail joint
-TAIL_PITCH = (0.55, -0.18, -0.18, -0.15)  # tail carriage, radians (+ raises)
-TAIL_WAG = (0.05, 0.08, 0.10, 0.12)  # wag amplitude per tail joint, radians
+# The tail hangs in the rest pose (body/skeleton.py); it is carried a little raised and
+# wags mostly about its base. A long lag made it trail the path far behind and stick
+# out sideways after every turn at a trot.
+TAIL_LAG = 0.03  # seconds of lag added per tail joint
+TAIL_PITCH = (0.35, 0.10, 0.05, 0.0)  # tail carriage, radians (+ raises)
+TAIL_WAG = (0.12, 0.04, 0.04, 0.04)  # wag amplitude per tail joint, radians
 
 # Arc-length offsets (size 1) at which each spine joint's bone takes its heading.
 _SPINE_AT = {"spine_front": 0.195, "chest": 0.305, "spine_rear": -0.195, "pelvis": -0.30}

@@ -52,9 +52,10 @@ _AXIAL: tuple[tuple[str, str | None, tuple[float, float, float]], ...] = (
     ("spine_rear", "spine_mid", (-0.13, 0.0, 0.0)),
     ("pelvis", "spine_rear", (-0.13, 0.0, 0.0)),
     ("tail1", "pelvis", (-0.07, 0.0, 0.02)),
-    ("tail2", "tail1", (-0.08, 0.0, 0.0)),
-    ("tail3", "tail2", (-0.08, 0.0, 0.0)),
-    ("tail4", "tail3", (-0.08, 0.0, 0.0)),
+    # The tail hangs from the croup in the rest pose (a Labrador's otter tail).
+    ("tail2", "tail1", (-0.07, 0.0, -0.04)),
+    ("tail3", "tail2", (-0.05, 0.0, -0.065)),
+    ("tail4", "tail3", (-0.03, 0.0, -0.075)),
 )
 
 #: Limb segment lengths at size 1, metres (Labrador retriever).
