@@ -71,7 +71,7 @@ COLORS: dict[str, NDArray[np.float64]] = {
 }
 
 #: Grid step of the distance field at size 1, metres.
-GRID_STEP = 0.0092
+GRID_STEP = 0.0098
 #: Reach of the skin weights beyond the nearest part, size 1, metres.
 DELTA = 0.028
 TAUBIN_STEPS = 6
