@@ -80,11 +80,12 @@ def _components(mesh: DogMesh, faces: np.ndarray) -> int:
     return len(np.unique(label[used]))
 
 
-def test_one_body_and_two_ears_each_closed_and_outward(mesh: DogMesh) -> None:
-    """The body is one connected watertight surface; the drop ears are two more."""
+def test_one_body_two_ears_two_eyes_each_closed_and_outward(mesh: DogMesh) -> None:
+    """The body is one connected watertight surface; the drop ears and the eyes are four
+    more."""
     tri_shell = mesh.shell[mesh.indices[:, 0]]
-    assert sorted(np.unique(mesh.shell).tolist()) == [0, 1, 2]
-    for i in range(3):
+    assert sorted(np.unique(mesh.shell).tolist()) == [0, 1, 2, 3, 4]
+    for i in range(5):
         f = mesh.indices[tri_shell == i].astype(np.int64)
         assert np.all(mesh.shell[f] == i)
         assert _components(mesh, f) == 1, i
@@ -181,7 +182,7 @@ def test_looks_like_a_dog(mesh: DogMesh) -> None:
 
 def test_ears_and_nose_ride_on_the_head(mesh: DogMesh) -> None:
     head = dog_skeleton().index("head")
-    for name in ("ear_L", "ear_R", "nose"):
+    for name in ("ear_L", "ear_R", "eye_L", "eye_R", "nose"):
         sel = mesh.part == mesh.part_names.index(name)
         assert np.all(mesh.joints[sel, 0] == head) and np.all(mesh.weights[sel, 0] == 1), name
 

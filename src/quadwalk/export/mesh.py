@@ -6,15 +6,15 @@ of a few dozen ellipsoids and round cones placed relative to the rest joints
 (a deep rib cage and a tucked-up loin, withers, rump and buttocks, muscled
 shoulders and thighs, tapering forearms and gaskins, slender pasterns, paws
 with toes and a flat sole, a thick neck, skull, stop, muzzle, flews, cheeks,
-nose, eyes and an otter tail hanging from the croup). It is sampled on a
+nose and an otter tail hanging from the croup). It is sampled on a
 regular grid (each part only inside its own bounding box), meshed by marching
 cubes (``skimage.measure.marching_cubes``) and relaxed by a few Taubin
 smoothing steps (volume-preserving). Each paw's sole is cut flat at its paw
 joint's height, the foot's ground contact point, so the lowest vertices of a
-paw lie on that plane in the rest pose. The two drop ears are separate thin
-shells (lofted flaps hanging from the skull's sides, rigid on the head): at the
-grid's resolution a flap would not survive marching cubes and a smooth union
-would melt it into the head.
+paw lie on that plane in the rest pose. The two drop ears (lofted flaps
+hanging from the skull's sides) and the two eyes are separate closed shells,
+rigid on the head: at the grid's resolution a flap or an eye would not survive
+marching cubes, and a smooth union would melt them into the head.
 
 Frames and units are the skeleton's: metres, dog facing +x, +y its left, +z
 up, rest (bind) pose with every local rotation the identity. The mesh is built
@@ -105,9 +105,9 @@ class DogMesh:
         Index into ``part_names`` of the part each vertex is nearest.
     part_names : tuple of str
         Names of the parts (``trunk``, ``neck``, ``head``, ``nose``, ``LF_leg``,
-        ``LF_paw``, ..., ``tail``, ``ear_L``, ``ear_R``).
+        ``LF_paw``, ..., ``tail``, ``ear_L``, ``ear_R``, ``eye_L``, ``eye_R``).
     shell : array, shape (V,), uint8
-        Closed surface of each vertex: 0 the body, 1 and 2 the ears.
+        Closed surface of each vertex: 0 the body, 1 and 2 the ears, 3 and 4 the eyes.
     """
 
     positions: NDArray[np.float32]
@@ -266,8 +266,6 @@ def _parts(sk: Skeleton, rest: NDArray) -> tuple[list[_Prim], list[tuple[int, fl
         add(_ell(h, "head", _off(hd, 0.10, s * 0.028, 0.072), (0.022, 0.02, 0.016), 0.02))  # brow
     add(_cone(h, "head", _off(hd, 0.06, 0, -0.01), _off(hd, 0.19, 0, -0.012), 0.028, 0.018, 0.025))
     add(_ell(h, "nose", _off(hd, 0.232, 0, 0.026), (0.017, 0.023, 0.018), 0.012, "nose"))
-    for s in (1.0, -1.0):
-        add(_ell(h, "eye", _off(hd, 0.112, s * 0.038, 0.057), (0.011, 0.011, 0.011), 0.004, "eye"))
 
     # Tail: a thick root on the croup, then one round cone per tail joint.
     tails = [P[f"tail{k}"] for k in range(1, 5)]
@@ -471,6 +469,19 @@ def _ear(hd: NDArray, side: float) -> tuple[NDArray[np.float64], NDArray[np.int6
     return _tube(center, U, V, w, th, 20)
 
 
+def _eye(hd: NDArray, side: float) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """An eyeball half sunk in the face at the stop, size 1."""
+    c = hd + np.array([0.108, side * 0.036, 0.058])
+    r = 0.0115
+    t = _stations(-r, r, 10)
+    f = np.sqrt(np.clip(1.0 - (t / r) ** 2, 0.0, 1.0))
+    # the pupil looks forward and a little out: the sphere's axis
+    axis = np.array([0.94, side * 0.34, 0.0])
+    U = np.tile(np.cross([0.0, 0.0, 1.0], axis) / np.linalg.norm(axis), (10, 1))
+    V = np.tile([0.0, 0.0, 1.0], (10, 1))
+    return _tube(c + t[:, None] * axis / np.linalg.norm(axis), U, V, r * f, r * f, 14)
+
+
 X_AXIS = np.array([1.0, 0.0, 0.0])
 
 
@@ -539,7 +550,7 @@ def _body(sk: Skeleton, rest: NDArray, h: float = GRID_STEP) -> _Built:
     nrm = _normals(pos, faces)
 
     D = _part_distances(prims, pos)
-    names = (*dict.fromkeys(p.part for p in prims), "ear_L", "ear_R")
+    names = (*dict.fromkeys(p.part for p in prims), "ear_L", "ear_R", "eye_L", "eye_R")
     part_of = np.array([names.index(p.part) for p in prims])
     group = np.array([_group(p.part) for p in prims])
     near = np.argmin(D, axis=1)
@@ -603,11 +614,12 @@ def _body(sk: Skeleton, rest: NDArray, h: float = GRID_STEP) -> _Built:
     P, N, C, T, Jt, Wt = [pos], [nrm], [col], [faces], [joints], [weights]
     part, shell = [part_of[near]], [np.zeros(len(pos), int)]
     base = len(pos)
-    for i, side in enumerate((1.0, -1.0)):
-        ep, ef = _ear(hd, side)
+    shells = [("ear_L", _ear(hd, 1.0)), ("ear_R", _ear(hd, -1.0))]
+    shells += [("eye_L", _eye(hd, 1.0)), ("eye_R", _eye(hd, -1.0))]
+    for i, (name, (ep, ef)) in enumerate(shells):
         P.append(ep)
         N.append(_normals(ep, ef))
-        C.append(np.broadcast_to(COLORS["ear"], ep.shape))
+        C.append(np.broadcast_to(COLORS[name[:3]], ep.shape))
         T.append(ef + base)
         jj = np.zeros((len(ep), 4), np.uint16)
         jj[:, 0] = sk.index("head")
@@ -615,7 +627,7 @@ def _body(sk: Skeleton, rest: NDArray, h: float = GRID_STEP) -> _Built:
         ww[:, 0] = 1.0
         Jt.append(jj)
         Wt.append(ww)
-        part.append(np.full(len(ep), len(names) - 2 + i))
+        part.append(np.full(len(ep), names.index(name)))
         shell.append(np.full(len(ep), 1 + i))
         base += len(ep)
     return _Built(
