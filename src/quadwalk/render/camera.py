@@ -1,4 +1,4 @@
-"""The renderer's cameras (follow, chase, top, fixed) per frame, and the view and
+"""The renderer's cameras (follow, chase, side, front, top, fixed) per frame, and the view and
 projection matrices (OpenGL conventions, row-major numpy).
 
 World frame as everywhere in quadwalk: x-y ground, z up, metres.
@@ -12,6 +12,11 @@ Cameras (:data:`CAMERAS`):
 ``chase``
     From behind and a little above the dog, looking along its smoothed
     heading: the view that shows the lean into a turn best.
+``side``
+    Level with the dog from its left, square to its smoothed heading: the
+    profile (legs, topline, tail carriage).
+``front``
+    Ahead of the dog, low, looking back along its smoothed heading.
 ``top``
     Straight down from 5 m (times the dog's size) over the smoothed position,
     north (+y) up: the path around the dog reads like the plot.
@@ -34,7 +39,7 @@ from quadwalk.animation import Animation
 from quadwalk.errors import InputError
 from quadwalk.render.scene import scene_path
 
-CAMERAS = ("follow", "chase", "top", "fixed")
+CAMERAS = ("follow", "chase", "side", "front", "top", "fixed")
 
 
 def look_at(eye: NDArray, target: NDArray, up: NDArray) -> NDArray[np.float64]:
@@ -168,6 +173,17 @@ def camera_track(anim: Animation, mode: str = "follow") -> CameraTrack:
         target = np.column_stack([pos + 0.6 * size * u, np.full(F, 0.30 * size)])
         eye = np.column_stack([pos - 2.0 * size * u, np.full(F, 0.75 * size)])
         return CameraTrack(eye, target, np.array([0.0, 0.0, 1.0]), np.radians(40.0), 80.0)
+    if mode in ("side", "front"):
+        h = gaussian_filter1d(root_heading(anim), 0.6 * fps, mode="nearest")
+        u = np.column_stack([np.cos(h), np.sin(h)])
+        target = np.column_stack([pos, np.full(F, 0.36 * size)])
+        if mode == "side":
+            off = 2.3 * size * np.column_stack([-u[:, 1], u[:, 0]])
+            eye = target + np.column_stack([off, np.full(F, 0.06 * size)])
+        else:
+            target[:, :2] += 0.25 * size * u
+            eye = target + np.column_stack([2.4 * size * u, np.full(F, 0.12 * size)])
+        return CameraTrack(eye, target, np.array([0.0, 0.0, 1.0]), np.radians(36.0), 80.0)
     if mode == "top":
         target = np.column_stack([pos, np.zeros(F)])
         eye = target + np.array([0.0, 0.0, 5.0 * size])
