@@ -1,6 +1,6 @@
 """The headless OpenGL renderer of the walking dog (moderngl on a standalone EGL context).
 
-Each frame: the dog skinned on the CPU (:class:`quadwalk.export.mesh.Skin`, the
+Each frame: the dog skinned on the CPU (:class:`quadwalk.skinning.Skin`, the
 same linear blend skinning as the glTF export: four joint matrices per vertex,
 faster in numpy than in a skinning shader on llvmpipe), uploaded as world
 positions and normals; a ground plane with a faint 1 m grid and the path as the
@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 
 from quadwalk.animation import Animation
 from quadwalk.errors import InputError
-from quadwalk.export.mesh import Skin, bone_matrices, dog_mesh
 from quadwalk.render.camera import (
     CAMERAS,
     CameraTrack,
@@ -45,6 +44,7 @@ from quadwalk.render.camera import (
 )
 from quadwalk.render.scene import GRID, GROUND, SKY, path_triangles, ribbon
 from quadwalk.render.shaders import DEPTH_FS, DOG_FS, DOG_VS, FXAA_FS, GROUND_FS, GROUND_VS, POST_VS
+from quadwalk.skinning import Skin, bone_matrices
 
 __all__ = [
     "CAMERAS",
@@ -192,6 +192,8 @@ class Renderer:
         self.post_vao = ctx.vertex_array(self.post_prog, [])
         self.depth_prog = ctx.program(vertex_shader=DOG_VS, fragment_shader=DEPTH_FS)
         self.ground_prog = ctx.program(vertex_shader=GROUND_VS, fragment_shader=GROUND_FS)
+
+        from quadwalk.export.mesh import dog_mesh
 
         mesh = dog_mesh(self.anim.skeleton)
         self.skin = Skin.from_mesh(mesh)

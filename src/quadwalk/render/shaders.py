@@ -2,7 +2,7 @@
 path ribbons, and the FXAA post pass.
 
 The dog's vertex shader takes world positions and normals already skinned on
-the CPU (:class:`quadwalk.export.mesh.Skin`, the same linear blend skinning as
+the CPU (:class:`quadwalk.skinning.Skin`, the same linear blend skinning as
 the glTF export), so the GPU only transforms and shades. All colours are
 linear RGB; the fragment shaders tone map and gamma encode to sRGB-ish output.
 """
