@@ -253,29 +253,20 @@ def _parts(sk: Skeleton, rest: NDArray) -> tuple[list[_Prim], list[tuple[int, fl
     n1, n2, hd = P["neck1"], P["neck2"], P["head"]
     add(_cone(j("chest"), "neck", _off(ch, 0.02, 0, 0.0), n1, 0.10, 0.083, 0.05))
     add(_cone(j("neck1"), "neck", n1, n2, 0.083, 0.066, 0.04))
-    add(
-        _cone(
-            j("neck1"),
-            "neck",
-            _off(n1, 0.04, 0, -0.05),
-            _off(n2, 0.03, 0, -0.035),
-            0.05,
-            0.04,
-            0.05,
-        )
-    )
+    throat = _off(n1, 0.04, 0, -0.05), _off(n2, 0.03, 0, -0.035)
+    add(_cone(j("neck1"), "neck", *throat, 0.05, 0.04, 0.05))
     add(_cone(j("neck2"), "neck", n2, _off(hd, 0.0, 0, 0.02), 0.066, 0.056, 0.04))
     h = j("head")
     add(_ell(h, "head", _off(hd, 0.045, 0, 0.035), (0.078, 0.062, 0.062), 0.04))  # skull
     add(_ell(h, "head", _off(hd, 0.005, 0, 0.055), (0.04, 0.03, 0.03), 0.03))  # occiput
-    add(_ell(h, "head", _off(hd, 0.165, 0, 0.018), (0.072, 0.036, 0.036), 0.03, pitch=0.06))
+    add(_ell(h, "head", _off(hd, 0.158, 0, 0.018), (0.066, 0.04, 0.037), 0.03, pitch=0.06))
     for s in (1.0, -1.0):
-        flews = _off(hd, 0.165, s * 0.017, -0.004)
-        add(_ell(h, "head", flews, (0.062, 0.022, 0.027), 0.02))
+        flews = _off(hd, 0.158, s * 0.019, -0.004)
+        add(_ell(h, "head", flews, (0.058, 0.023, 0.027), 0.02))
         add(_ell(h, "head", _off(hd, 0.06, s * 0.034, 0.018), (0.048, 0.03, 0.04), 0.03))  # cheek
         add(_ell(h, "head", _off(hd, 0.10, s * 0.028, 0.072), (0.022, 0.02, 0.016), 0.02))  # brow
-    add(_cone(h, "head", _off(hd, 0.06, 0, -0.01), _off(hd, 0.19, 0, -0.012), 0.028, 0.018, 0.025))
-    add(_ell(h, "nose", _off(hd, 0.232, 0, 0.026), (0.017, 0.023, 0.018), 0.012, "nose"))
+    add(_cone(h, "head", _off(hd, 0.06, 0, -0.01), _off(hd, 0.18, 0, -0.012), 0.028, 0.019, 0.025))
+    add(_ell(h, "nose", _off(hd, 0.222, 0, 0.027), (0.017, 0.024, 0.018), 0.012, "nose"))
 
     # Tail: a thick root on the croup, then one round cone per tail joint.
     tails = [P[f"tail{k}"] for k in range(1, 5)]
