@@ -265,6 +265,20 @@ def test_bending_neither_tears_nor_collapses(mesh: DogMesh, gaits: list[Animatio
         assert np.percentile(shrink, 1) > 0.1
 
 
+def test_the_tail_hangs_and_wags_behind(gaits: list[Animation]) -> None:
+    """In the pelvis frame the tail (base to last joint) hangs below its base in every
+    frame, wags from side to side, and never sticks out sideways, even in tight turns."""
+    for anim in gaits:
+        sk = anim.skeleton
+        pelvis, t1, t4 = sk.index("pelvis"), sk.index("tail1"), sk.index("tail4")
+        R = anim.world_matrices[:, pelvis]
+        P = anim.joint_position
+        d = np.einsum("fji,fj->fi", R, P[:, t4] - P[:, t1])
+        assert np.all(d[:, 2] < -0.05 * sk.size)
+        side = np.degrees(np.arctan2(d[:, 1], -d[:, 0]))
+        assert np.abs(side).max() < 20.0 and np.ptp(side) > 8.0
+
+
 def test_skin_normals_are_rotated_rest_normals(mesh: DogMesh, anim: Animation) -> None:
     n = skin_normals(mesh, anim, [3])
     np.testing.assert_allclose(np.linalg.norm(n, axis=-1), 1.0, atol=1e-5)
