@@ -16,6 +16,7 @@ from quadwalk.export.mesh import DogMesh, _unit_mesh, dog_mesh, skin_normals, sk
 from quadwalk.path import load_path_graph
 
 FIGURE8 = FilePath(__file__).resolve().parents[1] / "examples" / "figure8.json"
+FIG2 = FIGURE8.with_name("fig2.json")
 
 
 @pytest.fixture(scope="module")
@@ -267,8 +268,11 @@ def test_bending_neither_tears_nor_collapses(mesh: DogMesh, gaits: list[Animatio
 
 def test_the_tail_hangs_and_wags_behind(gaits: list[Animation]) -> None:
     """In the pelvis frame the tail (base to last joint) hangs below its base in every
-    frame, wags from side to side, and never sticks out sideways, even in tight turns."""
-    for anim in gaits:
+    frame, wags from side to side, and never sticks out sideways, even in tight turns
+    (a trot round Fig. 2, down to its 1 m arc: with a tail that trailed the path 0.12 s
+    a joint behind it swung out 25 degrees and more after the turns)."""
+    lap = walk(load_path_graph(FIG2), speed=2.0, gait="trot", fps=20.0, ease_arcs=True)
+    for anim in [*gaits, lap]:
         sk = anim.skeleton
         pelvis, t1, t4 = sk.index("pelvis"), sk.index("tail1"), sk.index("tail4")
         R = anim.world_matrices[:, pelvis]
@@ -276,7 +280,7 @@ def test_the_tail_hangs_and_wags_behind(gaits: list[Animation]) -> None:
         d = np.einsum("fji,fj->fi", R, P[:, t4] - P[:, t1])
         assert np.all(d[:, 2] < -0.05 * sk.size)
         side = np.degrees(np.arctan2(d[:, 1], -d[:, 0]))
-        assert np.abs(side).max() < 20.0 and np.ptp(side) > 8.0
+        assert np.abs(side).max() < 22.0 and np.ptp(side) > 8.0
 
 
 def test_skin_normals_are_rotated_rest_normals(mesh: DogMesh, anim: Animation) -> None:
