@@ -93,16 +93,17 @@ class Skin:
         f = B.shape[0]
         # (V, J) @ (J, f*12): every frame's blended 3x4 per vertex in one product
         M = np.asarray(W @ B.transpose(1, 0, 2).reshape(J, f * 12)).reshape(-1, f, 3, 4)
-        M = M.transpose(1, 0, 2, 3)
-        p, n = self.positions, self.normals
-        out = np.empty((f, len(p), 6), np.float32)
+        # vertex-major (V, f, ...) while computing: every array stays contiguous
+        p, n = self.positions[:, None, :], self.normals[:, None, :]
+        out = np.empty((len(M), f, 6), np.float32)
         out[..., :3] = M[..., 3]
         out[..., 3:] = 0.0
         for c in range(3):
-            out[..., :3] += M[..., c] * p[:, c : c + 1]
-            out[..., 3:] += M[..., c] * n[:, c : c + 1]
+            out[..., :3] += M[..., c] * p[..., c : c + 1]
+            out[..., 3:] += M[..., c] * n[..., c : c + 1]
         out[..., 3:] /= np.maximum(np.linalg.norm(out[..., 3:], axis=-1, keepdims=True), 1e-12)
-        return out.reshape(*lead, len(p), 6)
+        out = out[:, 0] if f == 1 else np.ascontiguousarray(out.transpose(1, 0, 2))
+        return out.reshape(*lead, len(M), 6)
 
 
 def _skin_frames(mesh: Any, anim: Any, frames: ArrayLike) -> NDArray[np.float32]:
