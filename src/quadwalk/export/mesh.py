@@ -116,8 +116,9 @@ class DogMesh:
     part_names : tuple of str
         Names of the parts (``trunk``, ``neck``, ``head``, ``nose``, ``LF_leg``,
         ``LF_paw``, ..., ``tail``, ``ear_L``, ``ear_R``, ``eye_L``, ``eye_R``).
-    shell : array, shape (V,), uint8
-        Closed surface of each vertex: 0 the body, 1 and 2 the ears, 3 and 4 the eyes.
+    shell : array, shape (V,), uint8, optional
+        Closed surface of each vertex: 0 the body, 1 and 2 the ears, 3 and 4 the
+        eyes (None for a mesh from elsewhere).
     """
 
     positions: NDArray[np.float32]
@@ -128,7 +129,7 @@ class DogMesh:
     weights: NDArray[np.float32]
     part: NDArray[np.uint8]
     part_names: tuple[str, ...]
-    shell: NDArray[np.uint8]
+    shell: NDArray[np.uint8] | None = None
 
     @property
     def n_vertices(self) -> int:
@@ -529,7 +530,7 @@ class _Built:
     weights: NDArray[np.float32]
     part: NDArray[np.uint8]
     part_names: tuple[str, ...]
-    shell: NDArray[np.uint8]
+    shell: NDArray[np.uint8] | None = None
 
 
 def _body(sk: Skeleton, rest: NDArray, h: float = GRID_STEP) -> _Built:
