@@ -1,5 +1,6 @@
 """The renderer's scene geometry besides the dog: the path graph's thick line and
-faint circles as ground ribbons, the ground quad, and the scene colours.
+faint circles as ground ribbons (widened on screen by the ground vertex shader), and
+the scene colours (sky, ground, grid, path).
 
 World frame: x-y ground, z up, metres; colours linear RGB.
 """
