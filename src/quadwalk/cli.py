@@ -504,7 +504,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--up", choices=["z", "y"], help="BVH up axis (default z, as quadwalk)")
     e.set_defaults(func=cmd_export)
 
-    from quadwalk.render.gl import CAMERAS
+    from quadwalk.render.camera import CAMERAS
     from quadwalk.render.plots import PLOT_KINDS
 
     v = sub.add_parser(

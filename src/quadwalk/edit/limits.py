@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from quadwalk.gait.patterns import AUTO
 from quadwalk.gait.patterns import GAITS as GAIT_PATTERNS
-from quadwalk.render.gl import CAMERAS as RENDER_CAMERAS
+from quadwalk.render.camera import CAMERAS as RENDER_CAMERAS
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8000
