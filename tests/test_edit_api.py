@@ -486,7 +486,7 @@ def test_render_makes_an_mp4_in_the_servers_own_folder() -> None:
         ({"width": 161}, "even 'width' and 'height'"),
         ({"width": 32}, "'width' must be between 64 and 1920"),
         ({"height": 100.5}, "whole numbers of pixels"),
-        ({"camera": "drone"}, "'camera' must be one of follow, chase, top, fixed"),
+        ({"camera": "drone"}, "'camera' must be one of follow, chase, side, front, top, fixed"),
         ({"graph": fig2(), "laps": 6}, "renders at most 300 s"),
         ({"fps": 60}, "unknown field 'fps'"),
     ],
