@@ -1,0 +1,328 @@
+"""Compiled posing kernel: every joint rotation of every frame in one pass (numba).
+
+:func:`pose_frames` is the array code of the posing step fused into one loop
+over frames: torso, neck and tail rotations, their rounding to the stored
+float32, forward kinematics of the girdles, the leg IK of
+:mod:`quadwalk.body.ik` and the paw rotations. Numpy spends most of that work
+on temporaries of a few floats per frame; here each frame's quaternions live
+in registers. It does the same operations in the same order as the array
+code (kept as the reference in ``tests/pose_reference.py``), so the two agree
+to the last bits of float64; ``tests/test_walk_kernels.py`` holds them to
+1e-9 m and to float32 rounding.
+
+Conventions: quaternions (x, y, z, w) (:mod:`quadwalk.body.transforms`),
+matrices act on column vectors, size-1 metres (positions are divided by the
+dog's size), radians.
+
+Importing this module imports numba (a quarter of a second); the posing code
+imports it on first use. The kernel is compiled on its first call and cached
+on disk (``cache=True``: ``__pycache__`` beside this file, else numba's user
+cache directory or ``NUMBA_CACHE_DIR``); where no cache directory can be
+written it is compiled in memory instead, once per process, with a warning.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+#: The joints the kernel writes, in the order of its ``axial`` index array.
+AXIAL = (
+    "root",
+    "spine_mid",
+    "spine_front",
+    "chest",
+    "spine_rear",
+    "pelvis",
+    "neck1",
+    "neck2",
+    "head",
+    "tail1",
+    "tail2",
+    "tail3",
+    "tail4",
+)
+#: Each leg's joints, in the order of its row of the ``legs`` index array.
+FORE_CHAIN = ("scapula", "humerus", "radius", "metacarpus", "paw")
+HIND_CHAIN = ("femur", "tibia", "metatarsus", "paw")
+
+
+def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``numba.njit(cache=True, nogil=True)``, in memory when no cache dir is writable."""
+    try:
+        return numba.njit(cache=True, nogil=True)(fn)
+    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
+        warnings.warn(
+            f"numba cannot cache {fn.__name__} (no writable cache directory): it is "
+            "compiled on each run; set NUMBA_CACHE_DIR to keep it",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return numba.njit(nogil=True)(fn)
+
+
+@_jit
+def _qmul(a: tuple, b: tuple) -> tuple:
+    x1, y1, z1, w1 = a
+    x2, y2, z2, w2 = b
+    return (
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+    )
+
+
+@_jit
+def _qx(angle: float) -> tuple:
+    a = 0.5 * angle
+    return (math.sin(a), 0.0, 0.0, math.cos(a))
+
+
+@_jit
+def _qy(angle: float) -> tuple:
+    a = 0.5 * angle
+    return (0.0, math.sin(a), 0.0, math.cos(a))
+
+
+@_jit
+def _qz(angle: float) -> tuple:
+    a = 0.5 * angle
+    return (0.0, 0.0, math.sin(a), math.cos(a))
+
+
+@_jit
+def _put(Q: NDArray, f: int, j: int, q: tuple) -> None:
+    Q[f, j, 0] = q[0]
+    Q[f, j, 1] = q[1]
+    Q[f, j, 2] = q[2]
+    Q[f, j, 3] = q[3]
+
+
+@_jit
+def _f32(q: tuple) -> tuple:
+    # The stored precision: the girdles' forward kinematics must start from the
+    # rotations a reader of the saved file gets back. (float() of a float32 stays
+    # a float32 in numba: the cast back must say float64.)
+    return (
+        np.float64(np.float32(q[0])),
+        np.float64(np.float32(q[1])),
+        np.float64(np.float32(q[2])),
+        np.float64(np.float32(q[3])),
+    )
+
+
+@_jit
+def _matrix(q: tuple, R: NDArray) -> None:
+    x, y, z, w = q
+    n = 2.0 / (x * x + y * y + z * z + w * w)
+    xx, yy, zz = x * x * n, y * y * n, z * z * n
+    xy, xz, yz = x * y * n, x * z * n, y * z * n
+    wx, wy, wz = w * x * n, w * y * n, w * z * n
+    R[0, 0] = 1.0 - yy - zz
+    R[0, 1] = xy - wz
+    R[0, 2] = xz + wy
+    R[1, 0] = xy + wz
+    R[1, 1] = 1.0 - xx - zz
+    R[1, 2] = yz - wx
+    R[2, 0] = xz - wy
+    R[2, 1] = yz + wx
+    R[2, 2] = 1.0 - xx - yy
+
+
+@_jit
+def _matmul(A: NDArray, B: NDArray, C: NDArray) -> None:
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@_jit
+def _along(p: NDArray, W: NDArray, v: NDArray, s: float, out: NDArray) -> None:
+    """out = p + s (W v)."""
+    for i in range(3):
+        out[i] = p[i] + s * (W[i, 0] * v[0] + W[i, 1] * v[1] + W[i, 2] * v[2])
+
+
+@_jit
+def _two_link(x: float, z: float, l1: float, l2: float, bend: float, reach: float) -> tuple:
+    D = math.hypot(x, z)
+    ratio = D / (l1 + l2)
+    Dc = min(max(D, abs(l1 - l2) * 1.0001), (l1 + l2) * reach)
+    line = math.atan2(x, -z)
+    c = (l1 * l1 + Dc * Dc - l2 * l2) / (2 * l1 * Dc)
+    a = math.acos(min(max(c, -1.0), 1.0))
+    t1 = line + bend * a
+    mx, mz = l1 * math.sin(t1), -l1 * math.cos(t1)
+    t2 = math.atan2(x - mx, -(z - mz))
+    return t1, t2, ratio
+
+
+@_jit
+def _spine_joint(yaw: float, pitch: float) -> tuple:
+    # Walks and trots do not flex: the product with an identity is skipped (it is exact).
+    q = _qz(yaw)
+    if pitch != 0.0:
+        q = _qmul(q, _qy(pitch))
+    return _f32(q)
+
+
+@_jit
+def pose_frames(
+    heading: NDArray[np.float64],
+    lean: NDArray[np.float64],
+    phase: NDArray[np.float64],
+    spine: NDArray[np.float64],
+    head: NDArray[np.float64],
+    tail: NDArray[np.float64],
+    level: NDArray[np.float64],
+    flex: NDArray[np.float64],
+    target: NDArray[np.float64],
+    swing: NDArray[np.float64],
+    root_pos: NDArray[np.float64],
+    size: float,
+    offsets: NDArray[np.float64],
+    axial: NDArray[np.intp],
+    legs: NDArray[np.intp],
+    fore: NDArray[np.float64],
+    hind: NDArray[np.float64],
+    shape: NDArray[np.float64],
+    Q: NDArray[np.float32],
+    ratio: NDArray[np.float64],
+) -> None:
+    """Pose F frames of one dog: local joint rotations and leg reach ratios, in place.
+
+    Parameters
+    ----------
+    heading, lean, phase, head, level, flex : array, shape (F,)
+        Root heading and lean (rad), gait phase (cycles), head turn (rad),
+        gait level (body speed over top speed), spine flexion (rad).
+    spine, tail : array, shape (F, 4)
+        Path headings at spine_front, chest, spine_rear, pelvis and at the
+        four tail joints, radians.
+    target : array, shape (F, 4, 3)
+        World foot targets, metres (LF RF LH RH).
+    swing : array, shape (F, 4)
+        Swing progress of each foot in [0, 1), 0 in stance.
+    root_pos : array, shape (F, 3)
+        World root position, metres.
+    size : float
+        The dog's size; ``offsets`` and the leg lengths are size 1.
+    offsets : array, shape (J, 3)
+        Size-1 rest offsets of every joint from its parent, metres.
+    axial : array of int, shape (13,)
+        Joint indices of :data:`AXIAL`.
+    legs : array of int, shape (4, 5)
+        Per leg, joint indices of :data:`FORE_CHAIN` / :data:`HIND_CHAIN`
+        (hind rows padded with -1).
+    fore, hind : array, shape (4,), (3,)
+        Size-1 bone lengths: scapula, humerus, radius, metacarpus; femur,
+        tibia, metatarsus, metres.
+    shape : array, shape (16,)
+        Carriage constants: neck shares (3), tail wag (4), tail pitch (4),
+        scapula slope and follow, pastern slope and fold, maximum extension.
+    Q : array of float32, shape (F, J, 4)
+        Out: local rotations, quaternions (x, y, z, w).
+    ratio : array, shape (F, 4)
+        Out: each leg's reach ratio (span of its two-link part over its length).
+    """
+    sc_slope, sc_follow, pa_slope, pa_fold, reach = (
+        shape[11],
+        shape[12],
+        shape[13],
+        shape[14],
+        shape[15],
+    )
+    s = size
+    R = np.empty((5, 3, 3))
+    # World frames of spine_mid (= root's), spine_front, chest, spine_rear, pelvis.
+    W = np.empty((5, 3, 3))
+    P = np.empty((5, 3))  # and their world positions
+    a3 = np.empty(3)
+    for f in range(len(heading)):
+        h = heading[f]
+        for j in range(Q.shape[1]):
+            _put(Q, f, j, (0.0, 0.0, 0.0, 1.0))
+        q_root = _f32(_qmul(_qz(h), _qx(-lean[f])))
+        fl = flex[f]
+        q_sf = _spine_joint(spine[f, 0] - h, 0.6 * fl)
+        q_chj = _spine_joint(spine[f, 1] - spine[f, 0], 0.4 * fl)
+        q_sr = _spine_joint(spine[f, 2] - h, -0.6 * fl)
+        q_pej = _spine_joint(spine[f, 3] - spine[f, 2], -0.4 * fl)
+        _put(Q, f, axial[0], q_root)
+        _put(Q, f, axial[2], q_sf)
+        _put(Q, f, axial[3], q_chj)
+        _put(Q, f, axial[4], q_sr)
+        _put(Q, f, axial[5], q_pej)
+        nod = 0.03 * math.sin(4 * np.pi * phase[f]) * level[f]
+        _put(Q, f, axial[6], _qmul(_qz(shape[0] * head[f]), _qy(nod)))
+        _put(Q, f, axial[7], _qz(shape[1] * head[f]))
+        _put(Q, f, axial[8], _qmul(_qz(shape[2] * head[f]), _qy(-nod)))
+        prev = spine[f, 3]
+        for k in range(4):
+            wag = shape[3 + k] * math.sin(2 * np.pi * phase[f] - 0.7 * k)
+            _put(Q, f, axial[9 + k], _qmul(_qz(tail[f, k] - prev + wag), _qy(shape[7 + k])))
+            prev = tail[f, k]
+
+        # Girdle world frames by forward kinematics of the (rounded) spine.
+        _matrix(q_root, W[0])
+        _matrix(q_sf, R[1])
+        _matrix(q_chj, R[2])
+        _matrix(q_sr, R[3])
+        _matrix(q_pej, R[4])
+        _matmul(W[0], R[1], W[1])
+        _matmul(W[1], R[2], W[2])
+        _matmul(W[0], R[3], W[3])
+        _matmul(W[3], R[4], W[4])
+        _along(root_pos[f], W[0], offsets[axial[1]], s, P[0])
+        _along(P[0], W[0], offsets[axial[2]], s, P[1])
+        _along(P[1], W[1], offsets[axial[3]], s, P[2])
+        _along(P[0], W[0], offsets[axial[4]], s, P[3])
+        _along(P[3], W[3], offsets[axial[5]], s, P[4])
+        q_ch = _qmul(_qmul(q_root, q_sf), q_chj)
+        q_pe = _qmul(_qmul(q_root, q_sr), q_pej)
+
+        for li in range(4):
+            is_fore = li < 2
+            g = 2 if is_fore else 4
+            Wg = W[g]
+            ix = legs[li]
+            _along(P[g], Wg, offsets[ix[0]], s, a3)
+            v0 = target[f, li, 0] - a3[0]
+            v1 = target[f, li, 1] - a3[1]
+            v2 = target[f, li, 2] - a3[2]
+            d0 = (Wg[0, 0] * v0 + Wg[1, 0] * v1 + Wg[2, 0] * v2) / s
+            d1 = (Wg[0, 1] * v0 + Wg[1, 1] * v1 + Wg[2, 1] * v2) / s
+            d2 = (Wg[0, 2] * v0 + Wg[1, 2] * v1 + Wg[2, 2] * v2) / s
+            alpha = math.atan2(d1, -d2)
+            x, z = d0, -math.hypot(d1, d2)
+            if is_fore:
+                th_s = sc_slope + sc_follow * math.atan2(x, -z)
+                sx, sz = fore[0] * math.sin(th_s), -fore[0] * math.cos(th_s)
+                fold = math.sin(np.pi * swing[f, li]) ** 2
+                th_m = pa_slope - pa_fold * fold
+                cx = x - fore[3] * math.sin(th_m)
+                cz = z + fore[3] * math.cos(th_m)
+                th_h, th_r, r = _two_link(cx - sx, cz - sz, fore[1], fore[2], -1.0, reach)
+                th = (th_s, th_h, th_r, th_m)
+                nb = 4
+            else:
+                th_f, th_t, r = _two_link(x, z, hind[0] + hind[2], hind[1], 1.0, reach)
+                th = (th_f, th_t, th_f, th_f)
+                nb = 3
+            ratio[f, li] = r
+            q_a = _qx(alpha)
+            _put(Q, f, ix[0], _qmul(q_a, _qy(-th[0])))
+            for b in range(1, nb):
+                _put(Q, f, ix[b], _qy(-(th[b] - th[b - 1])))
+            # Keep the paw level with the girdle's heading, whatever the lean.
+            qg = q_ch if is_fore else q_pe
+            x1, y1, z1, w1 = _qmul(_qmul(qg, q_a), _qy(-th[nb - 1]))
+            q_inv = (x1 * -1.0, y1 * -1.0, z1 * -1.0, w1 * 1.0)
+            _put(Q, f, ix[nb], _qmul(q_inv, _qz(math.atan2(Wg[1, 0], Wg[0, 0]))))
