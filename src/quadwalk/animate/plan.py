@@ -88,17 +88,17 @@ def plan_walk(path: Path, spec: WalkSpec, graph: PathGraph | None = None) -> Pla
 
     pts = path.evaluate(tl.s, extend=True)
     body_s = np.clip(tl.s_grid, *tl.body_range)
-    grid = path.evaluate(body_s, extend=True)
+    grid_k = path.curvature_at(body_s, extend=True)
     moving = (tl.s_grid > tl.body_range[0]) & (tl.s_grid < tl.body_range[1])
     V_grid = np.where(moving, np.asarray(V(np.clip(tl.s_grid, -lead, distance + lead))), 0.0)
     ds = tl.s_grid[1] - tl.s_grid[0]
-    lean_grid = smooth_lean(V_grid, grid.curvature, ds, LEAN_RAMP_TIME * float(np.mean(spec.probe)))
+    lean_grid = smooth_lean(V_grid, grid_k, ds, LEAN_RAMP_TIME * float(np.mean(spec.probe)))
     lean = np.interp(tl.sigma, tl.s_grid, lean_grid)
-    del body_s, grid, moving, V_grid, lean_grid
+    del body_s, grid_k, moving, V_grid, lean_grid
 
     names = list(_SPINE_AT)
     at = np.array([_SPINE_AT[n] for n in names]) * size
-    spine_yaw = path.evaluate(tl.s[:, None] + at, extend=True).heading
+    spine_yaw = path.heading_at(tl.s[:, None] + at)
 
     rest = sk.rest_positions
     x_head = rest[sk.index("head"), 0]
@@ -113,7 +113,7 @@ def plan_walk(path: Path, spec: WalkSpec, graph: PathGraph | None = None) -> Pla
     tails = [sk.index(f"tail{k}") for k in range(1, 5)]
     x_tail = rest[tails, 0] - 0.04 * size
     lag = tl.speed[:, None] * TAIL_LAG * np.arange(1, 5)
-    tail_yaw = path.evaluate(tl.s[:, None] + x_tail - lag, extend=True).heading
+    tail_yaw = path.heading_at(tl.s[:, None] + x_tail - lag)
 
     height, flex = _trunk_motion(tl, feet, size)
     return Plan(

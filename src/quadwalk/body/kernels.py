@@ -245,6 +245,7 @@ def pose_frames(
     W = np.empty((5, 3, 3))
     P = np.empty((5, 3))  # and their world positions
     a3 = np.empty(3)
+    pitch = [_qy(shape[7 + k]) for k in range(4)]  # the tail's carriage: constant
     for f in range(len(heading)):
         h = heading[f]
         for j in range(Q.shape[1]):
@@ -261,13 +262,16 @@ def pose_frames(
         _put(Q, f, axial[4], q_sr)
         _put(Q, f, axial[5], q_pej)
         nod = 0.03 * math.sin(4 * np.pi * phase[f]) * level[f]
-        _put(Q, f, axial[6], _qmul(_qz(shape[0] * head[f]), _qy(nod)))
+        # The libm's sine is odd and its cosine even, bit for bit: a rotation by minus
+        # an angle is the other's conjugate, not two more calls.
+        q_nod = _qy(nod)
+        _put(Q, f, axial[6], _qmul(_qz(shape[0] * head[f]), q_nod))
         _put(Q, f, axial[7], _qz(shape[1] * head[f]))
-        _put(Q, f, axial[8], _qmul(_qz(shape[2] * head[f]), _qy(-nod)))
+        _put(Q, f, axial[8], _qmul(_qz(shape[2] * head[f]), (0.0, -q_nod[1], 0.0, q_nod[3])))
         prev = spine[f, 3]
         for k in range(4):
             wag = shape[3 + k] * math.sin(2 * np.pi * phase[f] - 0.7 * k)
-            _put(Q, f, axial[9 + k], _qmul(_qz(tail[f, k] - prev + wag), _qy(shape[7 + k])))
+            _put(Q, f, axial[9 + k], _qmul(_qz(tail[f, k] - prev + wag), pitch[k]))
             prev = tail[f, k]
 
         # Girdle world frames by forward kinematics of the (rounded) spine.
@@ -288,6 +292,9 @@ def pose_frames(
         q_ch = _qmul(_qmul(q_root, q_sf), q_chj)
         q_pe = _qmul(_qmul(q_root, q_sr), q_pej)
 
+        # Paws keep their girdle's heading: one yaw for each pair of legs.
+        yaw_ch = _qz(math.atan2(W[2, 1, 0], W[2, 0, 0]))
+        yaw_pe = _qz(math.atan2(W[4, 1, 0], W[4, 0, 0]))
         for li in range(4):
             is_fore = li < 2
             g = 2 if is_fore else 4
@@ -318,11 +325,21 @@ def pose_frames(
                 nb = 3
             ratio[f, li] = r
             q_a = _qx(alpha)
-            _put(Q, f, ix[0], _qmul(q_a, _qy(-th[0])))
-            for b in range(1, nb):
-                _put(Q, f, ix[b], _qy(-(th[b] - th[b - 1])))
+            q_top = _qy(-th[0])
+            _put(Q, f, ix[0], _qmul(q_a, q_top))
+            if is_fore:
+                for b in range(1, nb):
+                    _put(Q, f, ix[b], _qy(-(th[b] - th[b - 1])))
+                q_end = _qy(-th[nb - 1])
+            else:
+                # The metatarsus turns back by the tibia's angle (th_f - th_t is
+                # -(th_t - th_f) exactly), and ends parallel to the femur.
+                q_tib = _qy(-(th[1] - th[0]))
+                _put(Q, f, ix[1], q_tib)
+                _put(Q, f, ix[2], (0.0, -q_tib[1], 0.0, q_tib[3]))
+                q_end = q_top
             # Keep the paw level with the girdle's heading, whatever the lean.
             qg = q_ch if is_fore else q_pe
-            x1, y1, z1, w1 = _qmul(_qmul(qg, q_a), _qy(-th[nb - 1]))
+            x1, y1, z1, w1 = _qmul(_qmul(qg, q_a), q_end)
             q_inv = (x1 * -1.0, y1 * -1.0, z1 * -1.0, w1 * 1.0)
-            _put(Q, f, ix[nb], _qmul(q_inv, _qz(math.atan2(Wg[1, 0], Wg[0, 0]))))
+            _put(Q, f, ix[nb], _qmul(q_inv, yaw_ch if is_fore else yaw_pe))

@@ -198,6 +198,23 @@ class Path:
             pts = PathPoints(pos, pts.heading, k, pts.segment)
         return pts
 
+    def heading_at(self, s: ArrayLike) -> NDArray[np.float64]:
+        """Unwrapped heading at arc lengths ``s``, radians, shape of ``s``: the
+        ``heading`` of :meth:`evaluate` (with or without ``extend``), without the
+        positions' trigonometry."""
+        seg, t, lap = self.locate(s)
+        h = self.heading0[seg] + self.curvature[seg] * t
+        return h + lap * self.turn_per_lap if self.closed else h
+
+    def curvature_at(self, s: ArrayLike, *, extend: bool = False) -> NDArray[np.float64]:
+        """Signed curvature at arc lengths ``s``, 1/m: the ``curvature`` of
+        :meth:`evaluate` (0 beyond the ends of an open path with ``extend``)."""
+        k = self.curvature[self.locate(s)[0]]
+        if extend and not self.closed:
+            s = np.asarray(s, dtype=float)
+            k = np.where((s < 0.0) | (s > self.total_length), 0.0, k)
+        return k
+
     def _at(self, seg: NDArray[np.intp], t: NDArray, lap: NDArray | float = 0.0) -> PathPoints:
         Ax, Ay, Bx, By, rho = self._affine
         k = self.curvature[seg]
