@@ -1,6 +1,6 @@
 """The posing step as it was before the compiled kernel: plain numpy over all frames.
 
-Kept as the reference that :mod:`quadwalk.body.kernels` is tested against
+Kept as the reference that :mod:`quadwalk.kernels` is tested against
 (``tests/test_walk_kernels.py``): the same torso, neck and tail rotations,
 float32 rounding of the girdles, forward kinematics, leg IK
 (:func:`quadwalk.body.ik.fore_leg_ik`, :func:`~quadwalk.body.ik.hind_leg_ik`)

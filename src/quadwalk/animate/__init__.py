@@ -14,7 +14,7 @@ ahead of and behind the centre, so the spine bends with the curve; the head
 aims at a point further ahead on the path, so it turns first.
 The package is split by concern: :mod:`~quadwalk.animate.plan` (timeline,
 footholds, path samples), :mod:`~quadwalk.animate.posing` (joint rotations, by
-:mod:`quadwalk.body.kernels`), :mod:`~quadwalk.animate.reach` (reach checks and
+:mod:`quadwalk.kernels`), :mod:`~quadwalk.animate.reach` (reach checks and
 the dog's speed and turning limits) and :mod:`~quadwalk.animate.paths`
 (synthetic probe paths); their public names are importable from here.
 """

@@ -1,7 +1,7 @@
 """Posing: every joint rotation and leg reach ratio of planned walks, and their Animations.
 
 :func:`pose` hands each :class:`~quadwalk.animate.plan.Plan`'s arrays to the
-compiled kernel :func:`quadwalk.body.kernels.pose_frames` (torso, neck, tail,
+compiled kernel :func:`quadwalk.kernels.pose_frames` (torso, neck, tail,
 girdle forward kinematics, leg IK, paws in one pass over the frames, on the
 calling thread); :func:`animation` packs a plan and its rotations into an
 :class:`~quadwalk.animation.Animation`.
@@ -30,7 +30,7 @@ TAIL_WAG = (0.05, 0.08, 0.10, 0.12)  # wag amplitude per tail joint, radians
 
 def _layout(sk: Skeleton) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """The kernel's joint indices: its axial joints (13,) and each leg's chain (4, 5)."""
-    from quadwalk.body.kernels import AXIAL, FORE_CHAIN, HIND_CHAIN
+    from quadwalk.kernels import AXIAL, FORE_CHAIN, HIND_CHAIN
 
     axial = np.array([sk.index(n) for n in AXIAL], np.intp)
     legs = np.full((4, 5), -1, np.intp)
@@ -41,7 +41,7 @@ def _layout(sk: Skeleton) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
 
 
 def _carriage() -> NDArray[np.float64]:
-    """The kernel's ``shape`` constants (see :func:`~quadwalk.body.kernels.pose_frames`)."""
+    """The kernel's ``shape`` constants (see :func:`~quadwalk.kernels.pose_frames`)."""
     legs = (ik.SCAPULA_SLOPE, ik.SCAPULA_FOLLOW, ik.PASTERN_SLOPE, ik.PASTERN_FOLD)
     return np.array([*NECK_SHARE, *TAIL_WAG, *TAIL_PITCH, *legs, ik.MAX_EXTENSION], float)
 
@@ -55,7 +55,7 @@ def pose(plans: Sequence[Plan]) -> tuple[list[NDArray[np.float32]], list[NDArray
     One thread does all the work (the kernel costs well under a microsecond a
     frame); callers that want more cores run dogs in parallel themselves.
     """
-    from quadwalk.body.kernels import pose_frames  # imports numba: only when posing
+    from quadwalk.kernels import pose_frames  # imports numba: only when posing
 
     shape = _carriage()
     fore = np.array([FORE_LENGTHS[b] for b in ("scapula", "humerus", "radius", "metacarpus")])

@@ -364,6 +364,8 @@ def foot_schedule(
     clearance : float
         Peak swing height, metres.
     """
+    from quadwalk.kernels import swing_feet  # imports numba: only when walking
+
     tl = timeline
     track = tl.track
     phi = tl.phase
@@ -402,21 +404,16 @@ def foot_schedule(
         # Each foothold is the leg's nominal footprint at the body position of mid-stance.
         s_mid = tl.s_at_phase(0.5 * (td + lo))
         fh = leg_footprints(path, s_mid, footprint_x[leg], footprint_y[leg])
-        a, b = fh[i], fh[i + 1]
-        # Where the body stands (a standing start or stop) consecutive
-        # footholds coincide: the foot stays down instead of stepping in place.
-        still = ~down & np.all(a == b, axis=-1)
-        down |= still
-        wl = np.where(still, 0.0, wl)
-        blend = min_jerk(wl)[:, None]
-        position[:, leg, :2] = a + blend * (b - a)
-        position[:, leg, 2] = clearance * swing_bump(wl)
-        contact[:, leg], w[:, leg] = down, wl
+        # Between footholds along a minimum-jerk blend; where the body stands (a
+        # standing start or stop) consecutive footholds coincide, and the foot
+        # stays down instead of stepping in place.
+        swing_feet(fh, i, down, wl, position[:, leg, :2], contact[:, leg], w[:, leg])
         footholds.append(fh)
         foothold_s.append(s_mid)
         firsts.append(ks[0])
         tds.append(td)
         los.append(lo)
+    position[:, :, 2] = clearance * swing_bump(w)
     # Stance feet sit exactly on their foothold (blend = 0 gives a + 0 * (b - a),
     # which is a to the last bit).
     return FootSchedule(

@@ -21,6 +21,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+#: Queries of at least this many arc lengths are located by a compiled loop
+#: (:mod:`quadwalk.kernels`, the same numbers); fewer are not worth importing numba.
+_COMPILED = 4096
+
 
 class PathPoints(NamedTuple):
     """Path quantities at arc lengths ``s``, shape ``(...)`` of the query.
@@ -151,6 +155,15 @@ class Path:
             Whole laps completed (closed paths), else 0.
         """
         s = np.asarray(s, dtype=float)
+        if s.size >= _COMPILED:
+            from quadwalk.kernels import path_locate  # imports numba: only for walks
+
+            seg, t, lap = np.empty(s.shape, np.intp), np.empty(s.shape), np.empty(s.shape)
+            flat = np.ascontiguousarray(s).reshape(-1)
+            path_locate(
+                flat, self.s0, self.s1, self.closed, *(a.reshape(-1) for a in (seg, t, lap))
+            )
+            return seg, t, lap
         L = self.total_length
         if self.closed and L > 0:
             lap = np.floor(s / L)
@@ -202,9 +215,19 @@ class Path:
         """Unwrapped heading at arc lengths ``s``, radians, shape of ``s``: the
         ``heading`` of :meth:`evaluate` (with or without ``extend``), without the
         positions' trigonometry."""
-        seg, t, lap = self.locate(s)
-        h = self.heading0[seg] + self.curvature[seg] * t
-        return h + lap * self.turn_per_lap if self.closed else h
+        s = np.asarray(s, dtype=float)
+        if s.size < _COMPILED:
+            seg, t, lap = self.locate(s)
+            h = self.heading0[seg] + self.curvature[seg] * t
+            return h + lap * self.turn_per_lap if self.closed else h
+        from quadwalk.kernels import path_headings  # imports numba: only for walks
+
+        out = np.empty(s.shape)
+        path_headings(
+            np.ascontiguousarray(s).reshape(-1), self.s0, self.s1, self.heading0,
+            self.curvature, self.closed, self.turn_per_lap, out.reshape(-1),
+        )  # fmt: skip
+        return out
 
     def curvature_at(self, s: ArrayLike, *, extend: bool = False) -> NDArray[np.float64]:
         """Signed curvature at arc lengths ``s``, 1/m: the ``curvature`` of
@@ -216,6 +239,19 @@ class Path:
         return k
 
     def _at(self, seg: NDArray[np.intp], t: NDArray, lap: NDArray | float = 0.0) -> PathPoints:
+        if np.size(seg) >= _COMPILED:
+            from quadwalk.kernels import path_points  # imports numba: only for walks
+
+            shape = np.shape(seg)
+            xy, h, k = np.empty((*shape, 2)), np.empty(shape), np.empty(shape)
+            lap = np.broadcast_to(np.asarray(lap, dtype=float), shape)
+            flat = [np.ascontiguousarray(a).reshape(-1) for a in (seg, t, lap)]
+            path_points(
+                *flat, self._affine, self.heading0, self.curvature, self.is_arc,
+                self.turn_per_lap if self.closed else 0.0,
+                xy.reshape(-1, 2), h.reshape(-1), k.reshape(-1),
+            )  # fmt: skip
+            return PathPoints(xy, h, k, seg)
         Ax, Ay, Bx, By, rho = self._affine
         k = self.curvature[seg]
         h = self.heading0[seg] + k * t

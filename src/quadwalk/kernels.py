@@ -1,24 +1,33 @@
-"""Compiled posing kernel: every joint rotation of every frame in one pass (numba).
+"""Compiled kernels (numba): the per-frame loops of posing, feet and path sampling.
 
-:func:`pose_frames` is the array code of the posing step fused into one loop
-over frames: torso, neck and tail rotations, their rounding to the stored
-float32, forward kinematics of the girdles, the leg IK of
-:mod:`quadwalk.body.ik` and the paw rotations. Numpy spends most of that work
-on temporaries of a few floats per frame; here each frame's quaternions live
-in registers. It does the same operations in the same order as the array
-code (kept as the reference in ``tests/pose_reference.py``), so the two agree
-to the last bits of float64; ``tests/test_walk_kernels.py`` holds them to
-1e-9 m and to float32 rounding.
+Three loops of the walk are fused here from whole-array numpy code, where
+numpy spent most of the time on temporaries of a few floats per frame:
+
+- :func:`pose_frames`: every joint rotation of every frame (torso, neck and
+  tail, their rounding to the stored float32, forward kinematics of the
+  girdles, the leg IK of :mod:`quadwalk.body.ik`, the paws), for
+  :mod:`quadwalk.animate.posing`;
+- :func:`swing_feet`: one leg's foot positions between footholds, for
+  :func:`quadwalk.gait.schedule.foot_schedule`;
+- :func:`path_headings`: path headings and curvature at many arc lengths,
+  for :meth:`quadwalk.path.segments.Path.heading_at`.
+
+Each does the same operations in the same order as the array code it
+replaces (kept as the reference in ``tests/pose_reference.py``), so the
+results are the same to the last bit; ``tests/test_walk_kernels.py`` holds
+them to 1e-9 m and float32 rounding. Where numpy's own SIMD routines round
+differently from the C library (its ``** 3``), that step stays in numpy.
 
 Conventions: quaternions (x, y, z, w) (:mod:`quadwalk.body.transforms`),
 matrices act on column vectors, size-1 metres (positions are divided by the
 dog's size), radians.
 
-Importing this module imports numba (a quarter of a second); the posing code
-imports it on first use. The kernel is compiled on its first call and cached
-on disk (``cache=True``: ``__pycache__`` beside this file, else numba's user
-cache directory or ``NUMBA_CACHE_DIR``); where no cache directory can be
-written it is compiled in memory instead, once per process, with a warning.
+Importing this module imports numba (about a quarter of a second): the
+callers import it on first use, so ``import quadwalk`` stays light. Each
+kernel is compiled on its first call and cached on disk (``cache=True``:
+``__pycache__`` beside this file, else numba's user cache directory or
+``NUMBA_CACHE_DIR``); where no cache directory can be written it is
+compiled in memory instead, once per process, with a warning.
 """
 
 from __future__ import annotations
@@ -53,7 +62,7 @@ FORE_CHAIN = ("scapula", "humerus", "radius", "metacarpus", "paw")
 HIND_CHAIN = ("femur", "tibia", "metatarsus", "paw")
 
 
-def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
+def jit(fn: Callable[..., Any]) -> Callable[..., Any]:
     """``numba.njit(cache=True, nogil=True)``, in memory when no cache dir is writable."""
     try:
         return numba.njit(cache=True, nogil=True)(fn)
@@ -67,7 +76,7 @@ def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
         return numba.njit(nogil=True)(fn)
 
 
-@_jit
+@jit
 def _qmul(a: tuple, b: tuple) -> tuple:
     x1, y1, z1, w1 = a
     x2, y2, z2, w2 = b
@@ -79,25 +88,25 @@ def _qmul(a: tuple, b: tuple) -> tuple:
     )
 
 
-@_jit
+@jit
 def _qx(angle: float) -> tuple:
     a = 0.5 * angle
     return (math.sin(a), 0.0, 0.0, math.cos(a))
 
 
-@_jit
+@jit
 def _qy(angle: float) -> tuple:
     a = 0.5 * angle
     return (0.0, math.sin(a), 0.0, math.cos(a))
 
 
-@_jit
+@jit
 def _qz(angle: float) -> tuple:
     a = 0.5 * angle
     return (0.0, 0.0, math.sin(a), math.cos(a))
 
 
-@_jit
+@jit
 def _put(Q: NDArray, f: int, j: int, q: tuple) -> None:
     Q[f, j, 0] = q[0]
     Q[f, j, 1] = q[1]
@@ -105,7 +114,7 @@ def _put(Q: NDArray, f: int, j: int, q: tuple) -> None:
     Q[f, j, 3] = q[3]
 
 
-@_jit
+@jit
 def _f32(q: tuple) -> tuple:
     # The stored precision: the girdles' forward kinematics must start from the
     # rotations a reader of the saved file gets back. (float() of a float32 stays
@@ -118,7 +127,7 @@ def _f32(q: tuple) -> tuple:
     )
 
 
-@_jit
+@jit
 def _matrix(q: tuple, R: NDArray) -> None:
     x, y, z, w = q
     n = 2.0 / (x * x + y * y + z * z + w * w)
@@ -136,21 +145,21 @@ def _matrix(q: tuple, R: NDArray) -> None:
     R[2, 2] = 1.0 - xx - yy
 
 
-@_jit
+@jit
 def _matmul(A: NDArray, B: NDArray, C: NDArray) -> None:
     for i in range(3):
         for j in range(3):
             C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
-@_jit
+@jit
 def _along(p: NDArray, W: NDArray, v: NDArray, s: float, out: NDArray) -> None:
     """out = p + s (W v)."""
     for i in range(3):
         out[i] = p[i] + s * (W[i, 0] * v[0] + W[i, 1] * v[1] + W[i, 2] * v[2])
 
 
-@_jit
+@jit
 def _two_link(x: float, z: float, l1: float, l2: float, bend: float, reach: float) -> tuple:
     D = math.hypot(x, z)
     ratio = D / (l1 + l2)
@@ -164,7 +173,7 @@ def _two_link(x: float, z: float, l1: float, l2: float, bend: float, reach: floa
     return t1, t2, ratio
 
 
-@_jit
+@jit
 def _spine_joint(yaw: float, pitch: float) -> tuple:
     # Walks and trots do not flex: the product with an identity is skipped (it is exact).
     q = _qz(yaw)
@@ -173,7 +182,7 @@ def _spine_joint(yaw: float, pitch: float) -> tuple:
     return _f32(q)
 
 
-@_jit
+@jit
 def pose_frames(
     heading: NDArray[np.float64],
     lean: NDArray[np.float64],
@@ -343,3 +352,184 @@ def pose_frames(
             x1, y1, z1, w1 = _qmul(_qmul(qg, q_a), q_end)
             q_inv = (x1 * -1.0, y1 * -1.0, z1 * -1.0, w1 * 1.0)
             _put(Q, f, ix[nb], _qmul(q_inv, yaw_ch if is_fore else yaw_pe))
+
+
+@jit
+def swing_feet(
+    footholds: NDArray[np.float64],
+    step: NDArray[np.intp],
+    down: NDArray[np.bool_],
+    w: NDArray[np.float64],
+    xy: NDArray[np.float64],
+    contact: NDArray[np.bool_],
+    swing: NDArray[np.float64],
+) -> None:
+    """One leg's ground-plane foot positions, contact and swing progress, in place.
+
+    Parameters
+    ----------
+    footholds : array, shape (K, 2)
+        The leg's footholds in order, metres.
+    step : array of int, shape (F,)
+        Index into ``footholds`` of the step under way (the foot leaves
+        ``footholds[step]`` for ``footholds[step + 1]``).
+    down, w : array, shape (F,)
+        In stance; swing progress in [0, 1) (0 in stance).
+    xy : array, shape (F, 2)
+        Out: foot position on the ground plane, metres.
+    contact, swing : array, shape (F,)
+        Out: ``down`` and ``w``, with a swing between coinciding footholds
+        (the body stands) turned into stance.
+    """
+    for f in range(len(step)):
+        k = step[f]
+        ax, ay = footholds[k, 0], footholds[k, 1]
+        bx, by = footholds[k + 1, 0], footholds[k + 1, 1]
+        d, u = down[f], w[f]
+        if not d and ax == bx and ay == by:
+            d, u = True, 0.0
+        blend = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))  # schedule.min_jerk
+        xy[f, 0] = ax + blend * (bx - ax)
+        xy[f, 1] = ay + blend * (by - ay)
+        contact[f] = d
+        swing[f] = u
+
+
+@jit
+def path_headings(
+    s: NDArray[np.float64],
+    s0: NDArray[np.float64],
+    s1: NDArray[np.float64],
+    heading0: NDArray[np.float64],
+    curvature: NDArray[np.float64],
+    closed: bool,
+    turn_per_lap: float,
+    heading: NDArray[np.float64],
+) -> None:
+    """Unwrapped path heading at arc lengths ``s``, in place (``Path.locate`` and the
+    heading of ``Path.evaluate`` in one pass).
+
+    Parameters
+    ----------
+    s : array, shape (N,)
+        Arc lengths, metres.
+    s0, s1, heading0, curvature : array, shape (M,)
+        The path's segments: start and end arc lengths, start headings (rad),
+        curvatures (1/m).
+    closed, turn_per_lap : bool, float
+        A loop repeats, its heading growing by ``turn_per_lap`` radians a lap;
+        an open path clamps ``s`` to its length.
+    heading : array, shape (N,)
+        Out: radians.
+    """
+    L = s1[-1]
+    M = len(s1)
+    seg = 0
+    for n in range(len(s)):
+        if closed and L > 0:
+            lap = np.floor(s[n] / L)
+            s_loc = s[n] - lap * L
+        else:
+            lap = 0.0
+            s_loc = min(max(s[n], 0.0), L)
+        # The first segment ending after s_loc (searchsorted side="right"), searched
+        # from the last answer: samples come in runs along the path.
+        while seg > 0 and s1[seg - 1] > s_loc:
+            seg -= 1
+        while seg < M and s1[seg] <= s_loc:
+            seg += 1
+        j = min(seg, M - 1)
+        t = s_loc - s0[j]
+        h = heading0[j] + curvature[j] * t
+        heading[n] = h + lap * turn_per_lap if closed else h
+
+
+@jit
+def path_locate(
+    s: NDArray[np.float64],
+    s0: NDArray[np.float64],
+    s1: NDArray[np.float64],
+    closed: bool,
+    seg: NDArray[np.intp],
+    t: NDArray[np.float64],
+    lap: NDArray[np.float64],
+) -> None:
+    """Segment, distance into it and lap of arc lengths ``s`` (``Path.locate``), in place.
+
+    Parameters
+    ----------
+    s : array, shape (N,)
+        Arc lengths, metres.
+    s0, s1 : array, shape (M,)
+        The segments' start and end arc lengths, metres.
+    closed : bool
+        A loop repeats; an open path clamps ``s`` to its length.
+    seg, t, lap : array, shape (N,)
+        Out: segment index, metres from its start, whole laps before it.
+    """
+    L = s1[-1]
+    M = len(s1)
+    j = 0
+    for n in range(len(s)):
+        if closed and L > 0:
+            k = np.floor(s[n] / L)
+            s_loc = s[n] - k * L
+        else:
+            k = 0.0
+            s_loc = min(max(s[n], 0.0), L)
+        # The first segment ending after s_loc (searchsorted side="right"), searched
+        # from the last answer: samples come in runs along the path.
+        while j > 0 and s1[j - 1] > s_loc:
+            j -= 1
+        while j < M and s1[j] <= s_loc:
+            j += 1
+        i = min(j, M - 1)
+        seg[n] = i
+        t[n] = s_loc - s0[i]
+        lap[n] = k
+
+
+@jit
+def path_points(
+    seg: NDArray[np.intp],
+    t: NDArray[np.float64],
+    lap: NDArray[np.float64],
+    affine: tuple,
+    heading0: NDArray[np.float64],
+    curvature: NDArray[np.float64],
+    is_arc: NDArray[np.bool_],
+    turn_per_lap: float,
+    xy: NDArray[np.float64],
+    heading: NDArray[np.float64],
+    kappa: NDArray[np.float64],
+) -> None:
+    """Position, heading and curvature at located arc lengths (``Path.evaluate``), in place.
+
+    Parameters
+    ----------
+    seg, t, lap : array, shape (N,)
+        From :func:`path_locate`.
+    affine : tuple of 5 arrays, shape (M,)
+        The path's ``p = A + t B + rho (sin h, -cos h)`` per segment: Ax, Ay,
+        Bx, By, rho (lines: rho = 0; arcs: B = 0).
+    heading0, curvature, is_arc : array, shape (M,)
+        The segments' start headings (rad), curvatures (1/m), kinds.
+    turn_per_lap : float
+        Heading gained a lap, radians (0 for open paths).
+    xy, heading, kappa : array, shape (N, 2), (N,), (N,)
+        Out: metres, radians (unwrapped), 1/m.
+    """
+    Ax, Ay, Bx, By, rho = affine
+    for n in range(len(seg)):
+        j = seg[n]
+        k = curvature[j]
+        h = heading0[j] + k * t[n]
+        x = Ax[j] + t[n] * Bx[j]
+        y = Ay[j] + t[n] * By[j]
+        if is_arc[j]:  # trigonometry only on arcs (on lines rho = 0)
+            x += rho[j] * math.sin(h)
+            y -= rho[j] * math.cos(h)
+        xy[n, 0] = x
+        xy[n, 1] = y
+        heading[n] = h + lap[n] * turn_per_lap
+        kappa[n] = k
