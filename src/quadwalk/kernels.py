@@ -255,6 +255,10 @@ def pose_frames(
     P = np.empty((5, 3))  # and their world positions
     a3 = np.empty(3)
     pitch = [_qy(shape[7 + k]) for k in range(4)]  # the tail's carriage: constant
+    # sin(pi * 0) ** 2 is 0 and slope - fold * 0 the slope, bit for bit: in stance the
+    # pastern's angle is a constant.
+    stance_m = pa_slope - pa_fold * 0.0
+    stance_s, stance_c = math.sin(stance_m), math.cos(stance_m)
     for f in range(len(heading)):
         h = heading[f]
         for j in range(Q.shape[1]):
@@ -321,10 +325,14 @@ def pose_frames(
             if is_fore:
                 th_s = sc_slope + sc_follow * math.atan2(x, -z)
                 sx, sz = fore[0] * math.sin(th_s), -fore[0] * math.cos(th_s)
-                fold = math.sin(np.pi * swing[f, li]) ** 2
-                th_m = pa_slope - pa_fold * fold
-                cx = x - fore[3] * math.sin(th_m)
-                cz = z + fore[3] * math.cos(th_m)
+                if swing[f, li] == 0.0:  # stance: no fold, the pastern's own slope
+                    th_m, s_m, c_m = stance_m, stance_s, stance_c
+                else:
+                    fold = math.sin(np.pi * swing[f, li]) ** 2
+                    th_m = pa_slope - pa_fold * fold
+                    s_m, c_m = math.sin(th_m), math.cos(th_m)
+                cx = x - fore[3] * s_m
+                cz = z + fore[3] * c_m
                 th_h, th_r, r = _two_link(cx - sx, cz - sz, fore[1], fore[2], -1.0, reach)
                 th = (th_s, th_h, th_r, th_m)
                 nb = 4
