@@ -1,22 +1,27 @@
 """Compiled kernels (numba): the per-frame loops of posing, feet and path sampling.
 
-Three loops of the walk are fused here from whole-array numpy code, where
+The per-frame loops of the walk, fused here from whole-array numpy code where
 numpy spent most of the time on temporaries of a few floats per frame:
 
-- :func:`pose_frames`: every joint rotation of every frame (torso, neck and
-  tail, their rounding to the stored float32, forward kinematics of the
-  girdles, the leg IK of :mod:`quadwalk.body.ik`, the paws), for
-  :mod:`quadwalk.animate.posing`;
+- :func:`pose_torso`: the axial joints' rotations (torso, neck, tail), their
+  rounding to the stored float32, forward kinematics of the girdles and the
+  foot targets in the girdle frames; :func:`pose_legs`: the legs' rotations
+  from their IK solution (the IK itself, :mod:`quadwalk.body.ik`, runs on
+  whole arrays in between: numpy's vectorised ``arctan2``, ``arccos`` and
+  ``hypot`` are many times faster than the C library's that a compiled loop
+  calls). Both for :mod:`quadwalk.animate.posing`;
 - :func:`swing_feet`: one leg's foot positions between footholds, for
   :func:`quadwalk.gait.schedule.foot_schedule`;
-- :func:`path_headings`: path headings and curvature at many arc lengths,
-  for :meth:`quadwalk.path.segments.Path.heading_at`.
+- :func:`path_locate`, :func:`path_headings`, :func:`path_points`: large
+  path queries, for :class:`quadwalk.path.segments.Path`.
 
 Each does the same operations in the same order as the array code it
-replaces (kept as the reference in ``tests/pose_reference.py``), so the
-results are the same to the last bit; ``tests/test_walk_kernels.py`` holds
-them to 1e-9 m and float32 rounding. Where numpy's own SIMD routines round
-differently from the C library (its ``** 3``), that step stays in numpy.
+replaces (kept as the reference in ``tests/pose_reference.py``), with the
+same C library sines and cosines numpy uses, so the results agree to the
+last bits of float64; ``tests/test_walk_kernels.py`` holds them to 1e-9 m
+and float32 rounding. Where numpy's own SIMD routines round differently
+from the C library (``arctan2``, ``arccos``, ``** 3``), that step stays in
+numpy.
 
 Conventions: quaternions (x, y, z, w) (:mod:`quadwalk.body.transforms`),
 matrices act on column vectors, size-1 metres (positions are divided by the
@@ -160,20 +165,6 @@ def _along(p: NDArray, W: NDArray, v: NDArray, s: float, out: NDArray) -> None:
 
 
 @jit
-def _two_link(x: float, z: float, l1: float, l2: float, bend: float, reach: float) -> tuple:
-    D = math.hypot(x, z)
-    ratio = D / (l1 + l2)
-    Dc = min(max(D, abs(l1 - l2) * 1.0001), (l1 + l2) * reach)
-    line = math.atan2(x, -z)
-    c = (l1 * l1 + Dc * Dc - l2 * l2) / (2 * l1 * Dc)
-    a = math.acos(min(max(c, -1.0), 1.0))
-    t1 = line + bend * a
-    mx, mz = l1 * math.sin(t1), -l1 * math.cos(t1)
-    t2 = math.atan2(x - mx, -(z - mz))
-    return t1, t2, ratio
-
-
-@jit
 def _spine_joint(yaw: float, pitch: float) -> tuple:
     # Walks and trots do not flex: the product with an identity is skipped (it is exact).
     q = _qz(yaw)
@@ -183,7 +174,7 @@ def _spine_joint(yaw: float, pitch: float) -> tuple:
 
 
 @jit
-def pose_frames(
+def pose_torso(
     heading: NDArray[np.float64],
     lean: NDArray[np.float64],
     phase: NDArray[np.float64],
@@ -193,19 +184,25 @@ def pose_frames(
     level: NDArray[np.float64],
     flex: NDArray[np.float64],
     target: NDArray[np.float64],
-    swing: NDArray[np.float64],
     root_pos: NDArray[np.float64],
     size: float,
     offsets: NDArray[np.float64],
     axial: NDArray[np.intp],
     legs: NDArray[np.intp],
-    fore: NDArray[np.float64],
-    hind: NDArray[np.float64],
     shape: NDArray[np.float64],
     Q: NDArray[np.float32],
-    ratio: NDArray[np.float64],
+    d: NDArray[np.float64],
+    girdle: NDArray[np.float64],
+    heading_of: NDArray[np.float64],
 ) -> None:
-    """Pose F frames of one dog: local joint rotations and leg reach ratios, in place.
+    """Pose the axial joints of F frames of one dog and aim its legs, in place.
+
+    Writes the local rotations of root, spine, neck, head and tail (rounded
+    to float32 first, as stored, so the legs are solved from the girdle poses
+    a reader of the saved file gets back), and, by forward kinematics of that
+    spine, each foot target in its girdle's frame and the girdles' world
+    rotations: the inputs of the leg IK (:mod:`quadwalk.body.ik`) and of
+    :func:`pose_legs`. Every other joint's rotation is set to the identity.
 
     Parameters
     ----------
@@ -217,12 +214,10 @@ def pose_frames(
         four tail joints, radians.
     target : array, shape (F, 4, 3)
         World foot targets, metres (LF RF LH RH).
-    swing : array, shape (F, 4)
-        Swing progress of each foot in [0, 1), 0 in stance.
     root_pos : array, shape (F, 3)
         World root position, metres.
     size : float
-        The dog's size; ``offsets`` and the leg lengths are size 1.
+        The dog's size; ``offsets`` are size 1.
     offsets : array, shape (J, 3)
         Size-1 rest offsets of every joint from its parent, metres.
     axial : array of int, shape (13,)
@@ -230,24 +225,20 @@ def pose_frames(
     legs : array of int, shape (4, 5)
         Per leg, joint indices of :data:`FORE_CHAIN` / :data:`HIND_CHAIN`
         (hind rows padded with -1).
-    fore, hind : array, shape (4,), (3,)
-        Size-1 bone lengths: scapula, humerus, radius, metacarpus; femur,
-        tibia, metatarsus, metres.
-    shape : array, shape (16,)
-        Carriage constants: neck shares (3), tail wag (4), tail pitch (4),
-        scapula slope and follow, pastern slope and fold, maximum extension.
+    shape : array, shape (11,)
+        Carriage constants: neck shares (3), tail wag (4), tail pitch (4).
     Q : array of float32, shape (F, J, 4)
         Out: local rotations, quaternions (x, y, z, w).
-    ratio : array, shape (F, 4)
-        Out: each leg's reach ratio (span of its two-link part over its length).
+    d : array, shape (3, 4, F)
+        Out: each foot target minus its leg's attachment (scapula top, hip
+        joint), in the girdle's frame (chest, pelvis), size-1 metres; the
+        component axis first, so that the IK's arrays are contiguous.
+    girdle : array, shape (F, 2, 4)
+        Out: world rotations of chest and pelvis, quaternions (x, y, z, w).
+    heading_of : array, shape (2, 2, F)
+        Out: ``R[1, 0]`` and ``R[0, 0]`` of the chest's and the pelvis's world
+        matrices, whose ``arctan2`` is their heading.
     """
-    sc_slope, sc_follow, pa_slope, pa_fold, reach = (
-        shape[11],
-        shape[12],
-        shape[13],
-        shape[14],
-        shape[15],
-    )
     s = size
     R = np.empty((5, 3, 3))
     # World frames of spine_mid (= root's), spine_front, chest, spine_rear, pelvis.
@@ -255,10 +246,6 @@ def pose_frames(
     P = np.empty((5, 3))  # and their world positions
     a3 = np.empty(3)
     pitch = [_qy(shape[7 + k]) for k in range(4)]  # the tail's carriage: constant
-    # sin(pi * 0) ** 2 is 0 and slope - fold * 0 the slope, bit for bit: in stance the
-    # pastern's angle is a constant.
-    stance_m = pa_slope - pa_fold * 0.0
-    stance_s, stance_c = math.sin(stance_m), math.cos(stance_m)
     for f in range(len(heading)):
         h = heading[f]
         for j in range(Q.shape[1]):
@@ -304,62 +291,79 @@ def pose_frames(
         _along(P[3], W[3], offsets[axial[5]], s, P[4])
         q_ch = _qmul(_qmul(q_root, q_sf), q_chj)
         q_pe = _qmul(_qmul(q_root, q_sr), q_pej)
-
-        # Paws keep their girdle's heading: one yaw for each pair of legs.
-        yaw_ch = _qz(math.atan2(W[2, 1, 0], W[2, 0, 0]))
-        yaw_pe = _qz(math.atan2(W[4, 1, 0], W[4, 0, 0]))
+        for c in range(4):
+            girdle[f, 0, c] = q_ch[c]
+            girdle[f, 1, c] = q_pe[c]
+        for g in range(2):
+            Wg = W[2 + 2 * g]
+            heading_of[g, 0, f] = Wg[1, 0]
+            heading_of[g, 1, f] = Wg[0, 0]
         for li in range(4):
-            is_fore = li < 2
-            g = 2 if is_fore else 4
+            g = 2 if li < 2 else 4
             Wg = W[g]
-            ix = legs[li]
-            _along(P[g], Wg, offsets[ix[0]], s, a3)
+            _along(P[g], Wg, offsets[legs[li, 0]], s, a3)
             v0 = target[f, li, 0] - a3[0]
             v1 = target[f, li, 1] - a3[1]
             v2 = target[f, li, 2] - a3[2]
-            d0 = (Wg[0, 0] * v0 + Wg[1, 0] * v1 + Wg[2, 0] * v2) / s
-            d1 = (Wg[0, 1] * v0 + Wg[1, 1] * v1 + Wg[2, 1] * v2) / s
-            d2 = (Wg[0, 2] * v0 + Wg[1, 2] * v1 + Wg[2, 2] * v2) / s
-            alpha = math.atan2(d1, -d2)
-            x, z = d0, -math.hypot(d1, d2)
-            if is_fore:
-                th_s = sc_slope + sc_follow * math.atan2(x, -z)
-                sx, sz = fore[0] * math.sin(th_s), -fore[0] * math.cos(th_s)
-                if swing[f, li] == 0.0:  # stance: no fold, the pastern's own slope
-                    th_m, s_m, c_m = stance_m, stance_s, stance_c
-                else:
-                    fold = math.sin(np.pi * swing[f, li]) ** 2
-                    th_m = pa_slope - pa_fold * fold
-                    s_m, c_m = math.sin(th_m), math.cos(th_m)
-                cx = x - fore[3] * s_m
-                cz = z + fore[3] * c_m
-                th_h, th_r, r = _two_link(cx - sx, cz - sz, fore[1], fore[2], -1.0, reach)
-                th = (th_s, th_h, th_r, th_m)
-                nb = 4
-            else:
-                th_f, th_t, r = _two_link(x, z, hind[0] + hind[2], hind[1], 1.0, reach)
-                th = (th_f, th_t, th_f, th_f)
-                nb = 3
-            ratio[f, li] = r
-            q_a = _qx(alpha)
-            q_top = _qy(-th[0])
+            for i in range(3):
+                d[i, li, f] = (Wg[0, i] * v0 + Wg[1, i] * v1 + Wg[2, i] * v2) / s
+
+
+@jit
+def pose_legs(
+    alpha: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    yaw: NDArray[np.float64],
+    girdle: NDArray[np.float64],
+    legs: NDArray[np.intp],
+    Q: NDArray[np.float32],
+) -> None:
+    """The legs' local rotations of F frames from their IK solution, in place.
+
+    Parameters
+    ----------
+    alpha : array, shape (4, F)
+        Each leg's abduction about its girdle's x axis, radians.
+    theta : array, shape (4, F, 4)
+        In-plane bone directions (:class:`quadwalk.body.ik.LegSolution`): fore
+        scapula, humerus, radius, metacarpus; hind femur, tibia, metatarsus
+        (the fourth ignored), radians.
+    yaw : array, shape (2, F)
+        World heading of chest and pelvis, radians: the paws keep it.
+    girdle : array, shape (F, 2, 4)
+        World rotations of chest and pelvis (from :func:`pose_torso`).
+    legs : array of int, shape (4, 5)
+        As for :func:`pose_torso`.
+    Q : array of float32, shape (F, J, 4)
+        Out: the leg joints' rows.
+    """
+    for f in range(alpha.shape[1]):
+        # Paws keep their girdle's heading: one yaw for each pair of legs.
+        yaws = (_qz(yaw[0, f]), _qz(yaw[1, f]))
+        for li in range(4):
+            is_fore = li < 2
+            nb = 4 if is_fore else 3
+            ix = legs[li]
+            q_a = _qx(alpha[li, f])
+            q_top = _qy(-theta[li, f, 0])
             _put(Q, f, ix[0], _qmul(q_a, q_top))
             if is_fore:
                 for b in range(1, nb):
-                    _put(Q, f, ix[b], _qy(-(th[b] - th[b - 1])))
-                q_end = _qy(-th[nb - 1])
+                    _put(Q, f, ix[b], _qy(-(theta[li, f, b] - theta[li, f, b - 1])))
+                q_end = _qy(-theta[li, f, nb - 1])
             else:
                 # The metatarsus turns back by the tibia's angle (th_f - th_t is
                 # -(th_t - th_f) exactly), and ends parallel to the femur.
-                q_tib = _qy(-(th[1] - th[0]))
+                q_tib = _qy(-(theta[li, f, 1] - theta[li, f, 0]))
                 _put(Q, f, ix[1], q_tib)
                 _put(Q, f, ix[2], (0.0, -q_tib[1], 0.0, q_tib[3]))
                 q_end = q_top
             # Keep the paw level with the girdle's heading, whatever the lean.
-            qg = q_ch if is_fore else q_pe
+            g = 0 if is_fore else 1
+            qg = (girdle[f, g, 0], girdle[f, g, 1], girdle[f, g, 2], girdle[f, g, 3])
             x1, y1, z1, w1 = _qmul(_qmul(qg, q_a), q_end)
             q_inv = (x1 * -1.0, y1 * -1.0, z1 * -1.0, w1 * 1.0)
-            _put(Q, f, ix[nb], _qmul(q_inv, yaw_ch if is_fore else yaw_pe))
+            _put(Q, f, ix[nb], _qmul(q_inv, yaws[g]))
 
 
 @jit

@@ -1,10 +1,10 @@
 """Posing: every joint rotation and leg reach ratio of planned walks, and their Animations.
 
-:func:`pose` hands each :class:`~quadwalk.animate.plan.Plan`'s arrays to the
-compiled kernel :func:`quadwalk.kernels.pose_frames` (torso, neck, tail,
-girdle forward kinematics, leg IK, paws in one pass over the frames, on the
-calling thread); :func:`animation` packs a plan and its rotations into an
-:class:`~quadwalk.animation.Animation`.
+:func:`pose` turns each :class:`~quadwalk.animate.plan.Plan`'s arrays into
+joint rotations: the compiled kernels of :mod:`quadwalk.kernels` for the
+torso, neck, tail, girdles and the legs' quaternions, and the leg IK of
+:mod:`quadwalk.body.ik` on whole arrays between them; :func:`animation`
+packs a plan and its rotations into an :class:`~quadwalk.animation.Animation`.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from quadwalk.animate.plan import Plan, gait_level, root_position
 from quadwalk.animation import Animation
 from quadwalk.body import ik
-from quadwalk.body.skeleton import FORE_LENGTHS, HIND_LENGTHS, LEGS, Skeleton
+from quadwalk.body.skeleton import LEGS, Skeleton
 from quadwalk.gait.patterns import Gait
 from quadwalk.path.io import path_graph_to_dict
 
@@ -41,9 +41,8 @@ def _layout(sk: Skeleton) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
 
 
 def _carriage() -> NDArray[np.float64]:
-    """The kernel's ``shape`` constants (see :func:`~quadwalk.kernels.pose_frames`)."""
-    legs = (ik.SCAPULA_SLOPE, ik.SCAPULA_FOLLOW, ik.PASTERN_SLOPE, ik.PASTERN_FOLD)
-    return np.array([*NECK_SHARE, *TAIL_WAG, *TAIL_PITCH, *legs, ik.MAX_EXTENSION], float)
+    """The kernel's ``shape`` constants (see :func:`~quadwalk.kernels.pose_torso`)."""
+    return np.array([*NECK_SHARE, *TAIL_WAG, *TAIL_PITCH], float)
 
 
 def pose(plans: Sequence[Plan]) -> tuple[list[NDArray[np.float32]], list[NDArray[np.float64]]]:
@@ -52,22 +51,27 @@ def pose(plans: Sequence[Plan]) -> tuple[list[NDArray[np.float32]], list[NDArray
     Returns, per plan, local rotations (F, J, 4) float32, quaternions
     (x, y, z, w), and each leg's reach ratio (F, 4): the span of its
     two-link part over the links' length (> ``MAX_EXTENSION``: out of reach).
-    One thread does all the work (the kernel costs well under a microsecond a
-    frame); callers that want more cores run dogs in parallel themselves.
+
+    Three passes a plan, on the calling thread: the compiled
+    :func:`~quadwalk.kernels.pose_torso` (axial joints, girdle forward
+    kinematics, foot targets in the girdle frames), the leg IK of
+    :mod:`quadwalk.body.ik` on whole arrays (numpy's vectorised ``arctan2``
+    and ``arccos`` are many times faster than the C library's, which a
+    compiled loop calls), and the compiled :func:`~quadwalk.kernels.pose_legs`.
     """
-    from quadwalk.kernels import pose_frames  # imports numba: only when posing
+    from quadwalk.kernels import pose_legs, pose_torso  # imports numba: only when posing
 
     shape = _carriage()
-    fore = np.array([FORE_LENGTHS[b] for b in ("scapula", "humerus", "radius", "metacarpus")])
-    hind = np.array([HIND_LENGTHS[b] for b in ("femur", "tibia", "metatarsus")])
     Qs, ratios = [], []
     for p in plans:
         sk = p.skeleton
         axial, legs = _layout(sk)
         F = len(p.heading)
         Q = np.empty((F, len(sk), 4), np.float32)
-        ratio = np.empty((F, 4))
-        pose_frames(
+        d = np.empty((3, 4, F))
+        girdle = np.empty((F, 2, 4))
+        heading_of = np.empty((2, 2, F))
+        pose_torso(
             p.heading,
             p.lean,
             p.timeline.phase,
@@ -77,20 +81,29 @@ def pose(plans: Sequence[Plan]) -> tuple[list[NDArray[np.float32]], list[NDArray
             gait_level(p),
             p.flex,
             p.feet.position,
-            np.ascontiguousarray(p.feet.swing),
             root_position(p),
             float(sk.size),
             sk.offsets / sk.size,  # size-1 offsets; the kernel scales them
             axial,
             legs,
-            fore,
-            hind,
             shape,
             Q,
-            ratio,
+            d,
+            girdle,
+            heading_of,
         )
+        # The IK on (leg, frame) arrays whose components are contiguous blocks.
+        swing = np.ascontiguousarray(p.feet.swing.T)
+        fore = ik.fore_leg_ik(np.moveaxis(d[:, :2], 0, -1), np.sin(np.pi * swing[:2]) ** 2)
+        hind = ik.hind_leg_ik(np.moveaxis(d[:, 2:], 0, -1))
+        alpha = np.concatenate([fore.alpha, hind.alpha])
+        theta = np.zeros((4, F, 4))
+        theta[:2] = fore.theta
+        theta[2:, :, :3] = hind.theta
+        yaw = np.arctan2(heading_of[:, 0], heading_of[:, 1])
+        pose_legs(alpha, theta, yaw, girdle, legs, Q)
         Qs.append(Q)
-        ratios.append(ratio)
+        ratios.append(np.concatenate([fore.extension, hind.extension]).T)
     return Qs, ratios
 
 
