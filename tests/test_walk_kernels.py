@@ -1,9 +1,11 @@
 """The compiled kernels (quadwalk.kernels) give the walk the numpy code gave it.
 
-Joint positions, foot and root positions agree with the retained numpy
-reference (tests/pose_reference.py, the code before the kernels) to 1e-9 m
-and the stored float32 rotations to one float32 rounding, on every gait and
-on dogs of several sizes; the path queries agree with numpy to the bit.
+Joint positions and foot positions agree with the numpy code the kernels
+replaced (posing.pose_numpy, which short walks still run, and the foot
+schedule kept in tests/pose_reference.py) to 1e-9 m and the stored float32
+rotations to one float32 rounding, on every gait and on dogs of several
+sizes; the path queries agree with numpy to the bit; walks long enough to
+load the kernels give the numbers short ones give.
 """
 
 from __future__ import annotations
@@ -17,8 +19,12 @@ import numpy as np
 import pytest
 
 import quadwalk.animate as animate
-from pose_reference import reference_foot_schedule, reference_pose
+import quadwalk.kernels  # noqa: F401  (loaded: large path queries take the compiled loops)
+from pose_reference import reference_foot_schedule
+from quadwalk import compiled
+from quadwalk.animate.posing import pose_compiled, pose_numpy
 from quadwalk.budget import UNLIMITED
+from quadwalk.compiled import COMPILE_FROM
 from quadwalk.path import build_path
 from quadwalk.walkspec import walk_spec
 from walk_tools import example, stadium
@@ -63,8 +69,8 @@ def plan_of(name: str) -> tuple[animate.Plan, object]:
 @pytest.mark.parametrize("name", list(CASES))
 def test_the_posing_kernel_agrees_with_the_numpy_pose(name: str) -> None:
     plan, _ = plan_of(name)
-    (Q,), (ratio,) = animate.pose([plan])
-    Q_ref, ratio_ref = reference_pose(plan)
+    Q, ratio = pose_compiled(plan)
+    Q_ref, ratio_ref = pose_numpy(plan)
     assert Q.dtype == np.float32 and Q.shape == Q_ref.shape
     assert np.abs(Q.astype(float) - Q_ref).max() <= F32
     assert np.abs(ratio - ratio_ref).max() <= 1e-12
@@ -121,12 +127,26 @@ def test_compiled_path_queries_are_numpys_to_the_bit(where: str) -> None:
     assert (t >= 0).all() and (t <= path.length[seg] + 1e-12).all()
 
 
+def test_long_walks_take_the_kernels_and_give_the_numpy_numbers(monkeypatch) -> None:
+    plan, _ = plan_of("auto, fig2")
+    assert len(plan.heading) < COMPILE_FROM  # this one is posed by numpy ...
+    monkeypatch.setattr(compiled, "COMPILE_FROM", 1)  # ... unless the bar is lowered
+    (Q,), (ratio,) = animate.pose([plan])
+    Q_ref, ratio_ref = pose_numpy(plan)
+    assert np.abs(Q.astype(float) - Q_ref).max() <= F32
+    assert np.abs(ratio - ratio_ref).max() <= 1e-12
+    monkeypatch.setattr(compiled, "COMPILE_FROM", 10**9)
+    (Q2,), _ = animate.pose([plan])
+    np.testing.assert_array_equal(Q2, Q_ref)
+
+
 def test_walk_poses_on_the_calling_thread_only(monkeypatch) -> None:
     # The one-core figure is one thread's: walk() starts none.
     def refuse(self) -> None:
         raise AssertionError(f"walk() started a thread: {self!r}")
 
-    animate.walk(example("fig2"), laps=0.05)  # compile (or load) the kernels first
+    monkeypatch.setattr(compiled, "COMPILE_FROM", 1)  # with the kernels
+    animate.walk(example("fig2"), laps=0.05)  # they are loaded (or compiled) first
     monkeypatch.setattr(threading.Thread, "start", refuse)
     anim = animate.walk(example("fig2"), laps=0.2)
     assert anim.n_frames > 10
@@ -155,10 +175,12 @@ def test_an_uncachable_kernel_is_compiled_in_memory_with_a_warning(tmp_path) -> 
             warnings.simplefilter("always")
             import quadwalk.kernels  # noqa: F401
         assert any("cannot cache" in str(w.message) for w in caught), caught
+        from quadwalk import compiled
         from quadwalk.animate import walk
         from quadwalk.cli import example_file
         from quadwalk.path import load_path_graph
 
+        compiled.COMPILE_FROM = 1  # this short walk by the kernels
         a = walk(load_path_graph(example_file("fig2")), laps=0.1)
         np.save(sys.argv[1], a.joint_position)
         """

@@ -50,6 +50,7 @@ from quadwalk.animate.reach import (
 )
 from quadwalk.animation import Animation
 from quadwalk.budget import Budget, resolve
+from quadwalk.compiled import kernels
 from quadwalk.errors import InputError
 from quadwalk.gait.patterns import Gait
 from quadwalk.path.graph import PathGraph, build_path
@@ -210,6 +211,8 @@ def walk_many(dogs: Sequence[dict[str, Any]], *, budget: Budget | None = None) -
             "together",
             verb="the walks would be",
         )
+    # Load the compiled kernels before planning if the batch is big enough to pay for them.
+    kernels(sum(sp.frames for _, _, sp in specs))
     plans = []
     for i, (g, path, spec) in enumerate(specs):
         try:

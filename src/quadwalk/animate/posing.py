@@ -19,7 +19,12 @@ from numpy.typing import NDArray
 from quadwalk.animate.plan import Plan, gait_level, root_position
 from quadwalk.animation import Animation
 from quadwalk.body import ik
+from quadwalk.body.ik import fore_leg_ik, hind_leg_ik
 from quadwalk.body.skeleton import LEGS, Skeleton
+from quadwalk.body.transforms import concatenate_quaternions as qmul
+from quadwalk.body.transforms import matrices_from_quaternions
+from quadwalk.body.transforms import quaternions_about_axis as qaxis
+from quadwalk.compiled import kernels
 from quadwalk.gait.patterns import Gait
 from quadwalk.path.io import path_graph_to_dict
 
@@ -51,60 +56,171 @@ def pose(plans: Sequence[Plan]) -> tuple[list[NDArray[np.float32]], list[NDArray
     Returns, per plan, local rotations (F, J, 4) float32, quaternions
     (x, y, z, w), and each leg's reach ratio (F, 4): the span of its
     two-link part over the links' length (> ``MAX_EXTENSION``: out of reach).
+    All on the calling thread: :func:`pose_compiled` for batches of at least
+    :data:`~quadwalk.compiled.COMPILE_FROM` frames, else :func:`pose_numpy`
+    (the same numbers).
+    """
+    compiled = kernels(sum(len(p.heading) for p in plans)) is not None
+    out = [pose_compiled(p) if compiled else pose_numpy(p) for p in plans]
+    return [q for q, _ in out], [r for _, r in out]
 
-    Three passes a plan, on the calling thread: the compiled
-    :func:`~quadwalk.kernels.pose_torso` (axial joints, girdle forward
-    kinematics, foot targets in the girdle frames), the leg IK of
+
+def pose_compiled(p: Plan) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
+    """:func:`pose` of one plan by the compiled kernels, in three passes.
+
+    The compiled :func:`~quadwalk.kernels.pose_torso` (axial joints, girdle
+    forward kinematics, foot targets in the girdle frames), the leg IK of
     :mod:`quadwalk.body.ik` on whole arrays (numpy's vectorised ``arctan2``
     and ``arccos`` are many times faster than the C library's, which a
     compiled loop calls), and the compiled :func:`~quadwalk.kernels.pose_legs`.
     """
-    from quadwalk.kernels import pose_legs, pose_torso  # imports numba: only when posing
+    from quadwalk.kernels import pose_legs, pose_torso  # imports numba
 
-    shape = _carriage()
-    Qs, ratios = [], []
-    for p in plans:
-        sk = p.skeleton
-        axial, legs = _layout(sk)
-        F = len(p.heading)
-        Q = np.empty((F, len(sk), 4), np.float32)
-        d = np.empty((3, 4, F))
-        girdle = np.empty((F, 2, 4))
-        heading_of = np.empty((2, 2, F))
-        pose_torso(
-            p.heading,
-            p.lean,
-            p.timeline.phase,
-            np.ascontiguousarray(p.spine_yaw),
-            p.head_turn,
-            np.ascontiguousarray(p.tail_yaw),
-            gait_level(p),
-            p.flex,
-            p.feet.position,
-            root_position(p),
-            float(sk.size),
-            sk.offsets / sk.size,  # size-1 offsets; the kernel scales them
-            axial,
-            legs,
-            shape,
-            Q,
-            d,
-            girdle,
-            heading_of,
+    sk = p.skeleton
+    axial, legs = _layout(sk)
+    F = len(p.heading)
+    Q = np.empty((F, len(sk), 4), np.float32)
+    d = np.empty((3, 4, F))
+    girdle = np.empty((F, 2, 4))
+    heading_of = np.empty((2, 2, F))
+    pose_torso(
+        p.heading,
+        p.lean,
+        p.timeline.phase,
+        np.ascontiguousarray(p.spine_yaw),
+        p.head_turn,
+        np.ascontiguousarray(p.tail_yaw),
+        gait_level(p),
+        p.flex,
+        p.feet.position,
+        root_position(p),
+        float(sk.size),
+        sk.offsets / sk.size,  # size-1 offsets; the kernel scales them
+        axial,
+        legs,
+        _carriage(),
+        Q,
+        d,
+        girdle,
+        heading_of,
+    )
+    # The IK on (leg, frame) arrays whose components are contiguous blocks.
+    swing = np.ascontiguousarray(p.feet.swing.T)
+    fore = ik.fore_leg_ik(np.moveaxis(d[:, :2], 0, -1), np.sin(np.pi * swing[:2]) ** 2)
+    hind = ik.hind_leg_ik(np.moveaxis(d[:, 2:], 0, -1))
+    alpha = np.concatenate([fore.alpha, hind.alpha])
+    theta = np.zeros((4, F, 4))
+    theta[:2] = fore.theta
+    theta[2:, :, :3] = hind.theta
+    yaw = np.arctan2(heading_of[:, 0], heading_of[:, 1])
+    pose_legs(alpha, theta, yaw, girdle, legs, Q)
+    return Q, np.concatenate([fore.extension, hind.extension]).T
+
+
+def pose_numpy(plan: Plan) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
+    """:func:`pose` of one plan in numpy on whole arrays (the code before the kernels)."""
+    p = plan
+    part = {
+        "heading": p.heading,
+        "lean": p.lean,
+        "phase": p.timeline.phase,
+        "spine": p.spine_yaw,
+        "head": p.head_turn,
+        "tail": p.tail_yaw,
+        "size": np.full(len(p.heading), p.skeleton.size),
+        "target": p.feet.position,
+        "fold": np.sin(np.pi * p.feet.swing) ** 2,
+        "root_pos": root_position(p),
+        "level": gait_level(p),
+        "flex": p.flex,
+    }
+    return _pose_arrays(part, p.skeleton)
+
+
+def _f32(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    # Round to the stored precision first, so the leg IK works from exactly
+    # the girdle poses that forward kinematics of the saved file reproduces.
+    return q.astype(np.float32).astype(np.float64)
+
+
+def _pose_arrays(
+    x: dict[str, NDArray[np.float64]], sk: Skeleton
+) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
+    """Pose a block of frames: local rotations (N, J, 4) and reach ratios (N, 4)."""
+    heading, lean, phase = x["heading"], x["lean"], x["phase"]
+    spine, head, tail, size = x["spine"], x["head"], x["tail"], x["size"]
+    target, fold, root_pos = x["target"], x["fold"], x["root_pos"]
+    # Dogs of different sizes share the pose: geometry is size-1 and scaled.
+    N, J = len(heading), len(sk)
+    idx = sk.index
+
+    Q = np.zeros((N, J, 4))
+    Q[..., 3] = 1.0
+    Q[:, idx("root")] = qmul(qaxis(2, heading), qaxis(0, -lean))
+    # The spine flexes (+: back rounded, both ends down) and extends with a bounding
+    # stride, the girdles following; the legs below reach from where they are.
+    flex = x["flex"]
+    yaw = (spine[:, 0] - heading, spine[:, 1] - spine[:, 0], spine[:, 2] - heading,
+           spine[:, 3] - spine[:, 2])  # fmt: skip
+    for name, z, share in zip(("spine_front", "chest", "spine_rear", "pelvis"), yaw,
+                              (0.6, 0.4, -0.6, -0.4), strict=True):  # fmt: skip
+        # Walks and trots do not flex: skip the product (a quarter of the torso's cost).
+        Q[:, idx(name)] = qmul(qaxis(2, z), qaxis(1, share * flex)) if flex.any() else qaxis(2, z)
+    nod = 0.03 * np.sin(4 * np.pi * phase) * x["level"]
+    Q[:, idx("neck1")] = qmul(qaxis(2, NECK_SHARE[0] * head), qaxis(1, nod))
+    Q[:, idx("neck2")] = qaxis(2, NECK_SHARE[1] * head)
+    Q[:, idx("head")] = qmul(qaxis(2, NECK_SHARE[2] * head), qaxis(1, -nod))
+    prev = spine[:, 3]
+    for k in range(4):
+        wag = TAIL_WAG[k] * np.sin(2 * np.pi * phase - 0.7 * k)
+        Q[:, idx(f"tail{k + 1}")] = qmul(qaxis(2, tail[:, k] - prev + wag), qaxis(1, TAIL_PITCH[k]))
+        prev = tail[:, k]
+    Q = _f32(Q)
+
+    # Girdle world frames by forward kinematics of the (rounded) spine.
+    girdle = ("root", "spine_front", "chest", "spine_rear", "pelvis")
+    Rg = matrices_from_quaternions(Q[:, [idx(n) for n in girdle]])
+    R = {n: Rg[:, k] for k, n in enumerate(girdle)}
+    off = sk.offsets / sk.size  # size-1 offsets; scaled per frame below
+    s3 = size[:, None]
+    W_mid = R["root"]  # spine_mid's local rotation is the identity
+    p_mid = root_pos + s3 * (W_mid @ off[idx("spine_mid")])
+    W_sf = W_mid @ R["spine_front"]
+    p_sf = p_mid + s3 * (W_mid @ off[idx("spine_front")])
+    W_ch = W_sf @ R["chest"]
+    p_ch = p_sf + s3 * (W_sf @ off[idx("chest")])
+    W_sr = W_mid @ R["spine_rear"]
+    p_sr = p_mid + s3 * (W_mid @ off[idx("spine_rear")])
+    W_pe = W_sr @ R["pelvis"]
+    p_pe = p_sr + s3 * (W_sr @ off[idx("pelvis")])
+    q_ch = qmul(qmul(Q[:, idx("root")], Q[:, idx("spine_front")]), Q[:, idx("chest")])
+    q_pe = qmul(qmul(Q[:, idx("root")], Q[:, idx("spine_rear")]), Q[:, idx("pelvis")])
+
+    ratio = np.empty((N, 4))
+    for li, leg in enumerate(LEGS):
+        fore = leg[1] == "F"
+        W, p, qg = (W_ch, p_ch, q_ch) if fore else (W_pe, p_pe, q_pe)
+        first = f"{leg}_scapula" if fore else f"{leg}_femur"
+        attach = p + s3 * (W @ off[idx(first)])
+        d = np.einsum("nji,nj->ni", W, target[:, li] - attach) / s3
+        sol = fore_leg_ik(d, fold[:, li]) if fore else hind_leg_ik(d)
+        ratio[:, li] = sol.extension
+        th = sol.theta
+        bones = (
+            ("scapula", "humerus", "radius", "metacarpus")
+            if fore
+            else ("femur", "tibia", "metatarsus")
         )
-        # The IK on (leg, frame) arrays whose components are contiguous blocks.
-        swing = np.ascontiguousarray(p.feet.swing.T)
-        fore = ik.fore_leg_ik(np.moveaxis(d[:, :2], 0, -1), np.sin(np.pi * swing[:2]) ** 2)
-        hind = ik.hind_leg_ik(np.moveaxis(d[:, 2:], 0, -1))
-        alpha = np.concatenate([fore.alpha, hind.alpha])
-        theta = np.zeros((4, F, 4))
-        theta[:2] = fore.theta
-        theta[2:, :, :3] = hind.theta
-        yaw = np.arctan2(heading_of[:, 0], heading_of[:, 1])
-        pose_legs(alpha, theta, yaw, girdle, legs, Q)
-        Qs.append(Q)
-        ratios.append(np.concatenate([fore.extension, hind.extension]).T)
-    return Qs, ratios
+        Q[:, idx(f"{leg}_{bones[0]}")] = qmul(qaxis(0, sol.alpha), qaxis(1, -th[:, 0]))
+        for b in range(1, len(bones)):
+            Q[:, idx(f"{leg}_{bones[b]}")] = qaxis(1, -(th[:, b] - th[:, b - 1]))
+        # Keep the paw level with the girdle's heading, whatever the lean.
+        q_last = qmul(qmul(qg, qaxis(0, sol.alpha)), qaxis(1, -th[:, -1]))
+        yaw = np.arctan2(W[:, 1, 0], W[:, 0, 0])
+        q_last_inv = q_last * np.array([-1.0, -1.0, -1.0, 1.0])
+        Q[:, idx(f"{leg}_paw")] = qmul(q_last_inv, qaxis(2, yaw))
+
+    return Q.astype(np.float32), ratio
 
 
 def animation(plan: Plan, Q: NDArray[np.float32], meta: dict[str, Any]) -> Animation:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from quadwalk.compiled import kernels
 from quadwalk.errors import InputError
 from quadwalk.gait.patterns import Gait
 from quadwalk.gait.select import GaitTrack, gait_track
@@ -364,12 +365,11 @@ def foot_schedule(
     clearance : float
         Peak swing height, metres.
     """
-    from quadwalk.kernels import swing_feet  # imports numba: only when walking
-
     tl = timeline
     track = tl.track
     phi = tl.phase
     F = len(phi)
+    compiled = kernels(F)  # quadwalk.kernels for long walks, else None: numpy
     span = (float(phi.min()), float(phi.max()))
     contact = np.empty((F, 4), bool)
     w = np.empty((F, 4))
@@ -407,7 +407,15 @@ def foot_schedule(
         # Between footholds along a minimum-jerk blend; where the body stands (a
         # standing start or stop) consecutive footholds coincide, and the foot
         # stays down instead of stepping in place.
-        swing_feet(fh, i, down, wl, position[:, leg, :2], contact[:, leg], w[:, leg])
+        if compiled is not None:
+            compiled.swing_feet(fh, i, down, wl, position[:, leg, :2], contact[:, leg], w[:, leg])
+        else:
+            a, b = fh[i], fh[i + 1]
+            still = ~down & np.all(a == b, axis=-1)
+            down |= still
+            wl = np.where(still, 0.0, wl)
+            position[:, leg, :2] = a + min_jerk(wl)[:, None] * (b - a)
+            contact[:, leg], w[:, leg] = down, wl
         footholds.append(fh)
         foothold_s.append(s_mid)
         firsts.append(ks[0])

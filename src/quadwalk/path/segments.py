@@ -21,8 +21,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-#: Queries of at least this many arc lengths are located by a compiled loop
-#: (:mod:`quadwalk.kernels`, the same numbers); fewer are not worth importing numba.
+from quadwalk.compiled import kernels
+
+#: Queries of at least this many arc lengths are answered by compiled loops once the
+#: walk has loaded them (:mod:`quadwalk.compiled`; the same numbers as numpy's).
 _COMPILED = 4096
 
 
@@ -155,12 +157,11 @@ class Path:
             Whole laps completed (closed paths), else 0.
         """
         s = np.asarray(s, dtype=float)
-        if s.size >= _COMPILED:
-            from quadwalk.kernels import path_locate  # imports numba: only for walks
-
+        compiled = kernels() if s.size >= _COMPILED else None
+        if compiled is not None:
             seg, t, lap = np.empty(s.shape, np.intp), np.empty(s.shape), np.empty(s.shape)
             flat = np.ascontiguousarray(s).reshape(-1)
-            path_locate(
+            compiled.path_locate(
                 flat, self.s0, self.s1, self.closed, *(a.reshape(-1) for a in (seg, t, lap))
             )
             return seg, t, lap
@@ -216,14 +217,13 @@ class Path:
         ``heading`` of :meth:`evaluate` (with or without ``extend``), without the
         positions' trigonometry."""
         s = np.asarray(s, dtype=float)
-        if s.size < _COMPILED:
+        compiled = kernels() if s.size >= _COMPILED else None
+        if compiled is None:
             seg, t, lap = self.locate(s)
             h = self.heading0[seg] + self.curvature[seg] * t
             return h + lap * self.turn_per_lap if self.closed else h
-        from quadwalk.kernels import path_headings  # imports numba: only for walks
-
         out = np.empty(s.shape)
-        path_headings(
+        compiled.path_headings(
             np.ascontiguousarray(s).reshape(-1), self.s0, self.s1, self.heading0,
             self.curvature, self.closed, self.turn_per_lap, out.reshape(-1),
         )  # fmt: skip
@@ -239,14 +239,13 @@ class Path:
         return k
 
     def _at(self, seg: NDArray[np.intp], t: NDArray, lap: NDArray | float = 0.0) -> PathPoints:
-        if np.size(seg) >= _COMPILED:
-            from quadwalk.kernels import path_points  # imports numba: only for walks
-
+        compiled = kernels() if np.size(seg) >= _COMPILED else None
+        if compiled is not None:
             shape = np.shape(seg)
             xy, h, k = np.empty((*shape, 2)), np.empty(shape), np.empty(shape)
             lap = np.broadcast_to(np.asarray(lap, dtype=float), shape)
             flat = [np.ascontiguousarray(a).reshape(-1) for a in (seg, t, lap)]
-            path_points(
+            compiled.path_points(
                 *flat, self._affine, self.heading0, self.curvature, self.is_arc,
                 self.turn_per_lap if self.closed else 0.0,
                 xy.reshape(-1, 2), h.reshape(-1), k.reshape(-1),
