@@ -145,9 +145,11 @@ def main() -> None:
     ap.add_argument("--cpu", type=int, default=0, help="the one processor to run on")
     args = ap.parse_args()
     if hasattr(os, "sched_setaffinity"):
-        # One core even for code that starts threads of its own (older quadwalk did).
         os.sched_setaffinity(0, {args.cpu})
         print(f"pinned to processor {args.cpu}")
+    # Older quadwalk posed on a thread pool of os.cpu_count() workers: one core, one worker,
+    # for the "before" figure (the current code starts no thread).
+    os.cpu_count = lambda: 1
     rate = one_dog(args.repeat)
     many_dogs(args.repeat)
     if args.pupper is not None:
