@@ -99,9 +99,11 @@ def _two_link(
     """
     D = np.hypot(x, z)
     ratio = D / (l1 + l2)
-    Dc = np.clip(D, abs(l1 - l2) * 1.0001, (l1 + l2) * MAX_EXTENSION)
+    # np.minimum/np.maximum are np.clip's numbers, several times faster on numpy 1.26.
+    Dc = np.minimum(np.maximum(D, abs(l1 - l2) * 1.0001), (l1 + l2) * MAX_EXTENSION)
     line = np.arctan2(x, -z)
-    a = np.arccos(np.clip((l1 * l1 + Dc * Dc - l2 * l2) / (2 * l1 * Dc), -1.0, 1.0))
+    c = (l1 * l1 + Dc * Dc - l2 * l2) / (2 * l1 * Dc)
+    a = np.arccos(np.minimum(np.maximum(c, -1.0), 1.0))
     t1 = line + bend * a
     mx, mz = l1 * np.sin(t1), -l1 * np.cos(t1)
     t2 = np.arctan2(x - mx, -(z - mz))
