@@ -140,6 +140,24 @@ def test_long_walks_take_the_kernels_and_give_the_numpy_numbers(monkeypatch) -> 
     np.testing.assert_array_equal(Q2, Q_ref)
 
 
+def test_a_short_walk_does_not_import_numba() -> None:
+    # A new process pays a few tenths of a second for numba: not for a one-lap walk.
+    code = textwrap.dedent(
+        """
+        import sys
+        from quadwalk.animate import walk
+        from quadwalk.cli import example_file
+        from quadwalk.path import load_path_graph
+
+        a = walk(load_path_graph(example_file("fig2")))
+        assert a.n_frames > 1000, a.n_frames
+        assert "numba" not in sys.modules and "quadwalk.kernels" not in sys.modules
+        """
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+
+
 def test_walk_poses_on_the_calling_thread_only(monkeypatch) -> None:
     # The one-core figure is one thread's: walk() starts none.
     def refuse(self) -> None:
