@@ -21,7 +21,12 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from quadwalk.compiled import kernels
 from quadwalk.errors import Ref
+
+#: Queries of at least this many arc lengths are answered by compiled loops once the
+#: walk has loaded them (:mod:`quadwalk.compiled`; the same numbers as numpy's).
+_COMPILED = 4096
 
 
 class PathPoints(NamedTuple):
@@ -161,6 +166,14 @@ class Path:
             Whole laps completed (closed paths), else 0.
         """
         s = np.asarray(s, dtype=float)
+        compiled = kernels() if s.size >= _COMPILED else None
+        if compiled is not None:
+            seg, t, lap = np.empty(s.shape, np.intp), np.empty(s.shape), np.empty(s.shape)
+            flat = np.ascontiguousarray(s).reshape(-1)
+            compiled.path_locate(
+                flat, self.s0, self.s1, self.closed, *(a.reshape(-1) for a in (seg, t, lap))
+            )
+            return seg, t, lap
         L = self.total_length
         if self.closed and L > 0:
             lap = np.floor(s / L)
@@ -208,7 +221,45 @@ class Path:
             pts = PathPoints(pos, pts.heading, k, pts.segment)
         return pts
 
+    def heading_at(self, s: ArrayLike) -> NDArray[np.float64]:
+        """Unwrapped heading at arc lengths ``s``, radians, shape of ``s``: the
+        ``heading`` of :meth:`evaluate` (with or without ``extend``), without the
+        positions' trigonometry."""
+        s = np.asarray(s, dtype=float)
+        compiled = kernels() if s.size >= _COMPILED else None
+        if compiled is None:
+            seg, t, lap = self.locate(s)
+            h = self.heading0[seg] + self.curvature[seg] * t
+            return h + lap * self.turn_per_lap if self.closed else h
+        out = np.empty(s.shape)
+        compiled.path_headings(
+            np.ascontiguousarray(s).reshape(-1), self.s0, self.s1, self.heading0,
+            self.curvature, self.closed, self.turn_per_lap, out.reshape(-1),
+        )  # fmt: skip
+        return out
+
+    def curvature_at(self, s: ArrayLike, *, extend: bool = False) -> NDArray[np.float64]:
+        """Signed curvature at arc lengths ``s``, 1/m: the ``curvature`` of
+        :meth:`evaluate` (0 beyond the ends of an open path with ``extend``)."""
+        k = self.curvature[self.locate(s)[0]]
+        if extend and not self.closed:
+            s = np.asarray(s, dtype=float)
+            k = np.where((s < 0.0) | (s > self.total_length), 0.0, k)
+        return k
+
     def _at(self, seg: NDArray[np.intp], t: NDArray, lap: NDArray | float = 0.0) -> PathPoints:
+        compiled = kernels() if np.size(seg) >= _COMPILED else None
+        if compiled is not None:
+            shape = np.shape(seg)
+            xy, h, k = np.empty((*shape, 2)), np.empty(shape), np.empty(shape)
+            lap = np.broadcast_to(np.asarray(lap, dtype=float), shape)
+            flat = [np.ascontiguousarray(a).reshape(-1) for a in (seg, t, lap)]
+            compiled.path_points(
+                *flat, self._affine, self.heading0, self.curvature, self.is_arc,
+                self.turn_per_lap if self.closed else 0.0,
+                xy.reshape(-1, 2), h.reshape(-1), k.reshape(-1),
+            )  # fmt: skip
+            return PathPoints(xy, h, k, seg)
         Ax, Ay, Bx, By, rho = self._affine
         k = self.curvature[seg]
         h = self.heading0[seg] + k * t
