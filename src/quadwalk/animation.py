@@ -223,13 +223,22 @@ def animation_arrays(anim: Animation, *, joint_position: bool = True) -> dict[st
     return out
 
 
-def save_animation(anim: Animation, file: str | FilePath) -> None:
+def save_animation(
+    anim: Animation,
+    file: str | FilePath,
+    *,
+    date_time: tuple[int, int, int, int, int, int] | None = None,
+) -> None:
     """Write the animation as a compressed ``.npz``, atomically.
 
     The file is what ``np.savez_compressed(file, **animation_arrays(anim))``
     writes, but ``joint_position`` is computed and compressed a block of
     frames at a time (unless already cached), so saving a long walk does not
     hold it, or the world matrices behind it, in memory at once.
+
+    ``date_time`` (year, month, day, hour, minute, second) stamps every zip
+    entry instead of the current time, so the same animation gives the same
+    bytes (the batch data sets use it).
     """
     arrays = animation_arrays(anim, joint_position=False)
     with (
@@ -237,19 +246,29 @@ def save_animation(anim: Animation, file: str | FilePath) -> None:
         zipfile.ZipFile(f, mode="w", compression=zipfile.ZIP_DEFLATED, allowZip64=True) as zf,
     ):
         for name, value in arrays.items():
-            with zf.open(f"{name}.npy", "w", force_zip64=True) as fp:
+            with zf.open(_entry(f"{name}.npy", date_time), "w", force_zip64=True) as fp:
                 np.lib.format.write_array(fp, np.asanyarray(value), allow_pickle=False)
             if name == "joint_rotation":  # the documented order of the arrays
-                _write_joint_position(zf, anim)
+                _write_joint_position(zf, anim, date_time)
 
 
-def _write_joint_position(zf: zipfile.ZipFile, anim: Animation) -> None:
+def _entry(name: str, date_time: tuple[int, ...] | None) -> str | zipfile.ZipInfo:
+    if date_time is None:
+        return name
+    info = zipfile.ZipInfo(name, date_time=date_time)
+    info.compress_type = zipfile.ZIP_DEFLATED
+    return info
+
+
+def _write_joint_position(
+    zf: zipfile.ZipFile, anim: Animation, date_time: tuple[int, ...] | None = None
+) -> None:
     header = {
         "descr": np.lib.format.dtype_to_descr(np.dtype(np.float64)),
         "fortran_order": False,
         "shape": (anim.n_frames, len(anim.skeleton), 3),
     }
-    with zf.open("joint_position.npy", "w", force_zip64=True) as fp:
+    with zf.open(_entry("joint_position.npy", date_time), "w", force_zip64=True) as fp:
         np.lib.format.write_array_header_1_0(fp, header)
         for _, block in anim.joint_position_chunks():
             fp.write(memoryview(np.ascontiguousarray(block, dtype=np.float64)).cast("B"))

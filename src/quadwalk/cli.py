@@ -361,6 +361,85 @@ def cmd_edit(args: argparse.Namespace) -> int:
     return run_until_stopped(server)
 
 
+# ----------------------------------------------------------------- batch and crowd
+# (`quadwalk batch`, `quadwalk crowd`: many walks at once; see docs/batch.md)
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    from quadwalk.batch.run import run_batch
+    from quadwalk.batch.spec import load_spec
+
+    spec = load_spec(args.spec)
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    r = run_batch(
+        spec,
+        args.output,
+        workers=workers,
+        engine=args.engine,
+        address=args.address,
+        progress=not args.quiet,
+    )
+    kept = f", {r.shards_kept} found complete" if r.shards_kept else ""
+    print(
+        f"wrote {r.items} items in {r.shards_made + r.shards_kept} shards to {r.out} "
+        f"({r.shards_made} made{kept}; {r.ok} meet every hard limit) in {r.seconds:.1f} s; "
+        f"manifest {r.manifest}"
+    )
+    return 0
+
+
+def cmd_crowd(args: argparse.Namespace) -> int:
+    from quadwalk.batch.crowd import load_scene, walk_crowd, write_crowd
+
+    scene = load_scene(args.scene)
+    crowd = walk_crowd(scene, budget=cli_budget(args))
+    for out in args.output:
+        print(write_crowd(crowd, out, size=args.size, fps=args.fps))
+    c = crowd.closest
+    if c is None:
+        print("one dog: no closest approach")
+    else:
+        print(
+            f"closest approach: {c.distance:.3f} m between dog{c.dogs[0]} and dog{c.dogs[1]} "
+            f"at {c.time:.2f} s"
+        )
+    return 0
+
+
+def add_batch_parsers(sub: Any, limits: argparse.ArgumentParser) -> None:
+    """The `batch` and `crowd` subcommands."""
+    b = sub.add_parser(
+        "batch", help="make a data set of many walks from a spec, on every core or on Ray"
+    )
+    b.add_argument("spec", type=FilePath, help='spec JSON, e.g. {"count": 12, "seed": 7}')
+    b.add_argument("-o", "--output", required=True, type=FilePath, metavar="DIR")
+    b.add_argument(
+        "--workers", type=int, help="worker processes (default: every core); 1: in this process"
+    )
+    b.add_argument(
+        "--engine", choices=["local", "ray"], default="local",
+        help="local processes (default) or Ray (pip install 'quadwalk[ray]')",
+    )  # fmt: skip
+    b.add_argument("--address", help="--engine ray: an existing Ray cluster (default: a local Ray)")
+    b.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    b.set_defaults(func=cmd_batch)
+
+    c = sub.add_parser(
+        "crowd", parents=[limits], help="walk several dogs in one scene: one glTF, one video"
+    )
+    c.add_argument("scene", type=FilePath, help="scene JSON: a list of dogs (docs/batch.md)")
+    c.add_argument(
+        "-o", "--output", required=True, type=FilePath, action="append",
+        metavar="OUT.glb|OUT.mp4|OUT.gif|OUT.png", help="repeatable",
+    )  # fmt: skip
+    c.add_argument("--size", default="1280x720", help="video WxH pixels (default 1280x720)")
+    c.add_argument("--fps", type=float, help="video frame rate (default 30)")
+    c.set_defaults(func=cmd_crowd)
+
+
+# ----------------------------------------------------------------- end of batch and crowd
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="quadwalk",
@@ -537,6 +616,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     # The server stops itself on SIGTERM (and removes its folder).
     ed.set_defaults(func=cmd_edit, own_signals=True)
+    add_batch_parsers(sub, limits)  # batch and crowd
     return p
 
 
