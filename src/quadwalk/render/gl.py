@@ -697,7 +697,7 @@ class Renderer:
         self.depth_prog = ctx.program(vertex_shader=_DOG_VS, fragment_shader=_DEPTH_FS)
         self.ground_prog = ctx.program(vertex_shader=_GROUND_VS, fragment_shader=_GROUND_FS)
 
-        mesh = dog_mesh_for(self.anim.skeleton)
+        mesh = self._dog_mesh()
         self.skin = Skin.from_mesh(mesh)
         self.n_vertices = len(self.skin.positions)
         self.n_triangles = len(mesh.indices)
@@ -731,7 +731,7 @@ class Renderer:
         self.ground_vbo = ctx.buffer(gdata.astype("f4").tobytes())
         glay = ("3f 4f 3f", "in_pos", "in_side", "in_color")
         self.ground_vao = ctx.vertex_array(self.ground_prog, [(self.ground_vbo, *glay)])
-        pos, col, tri = path_triangles(self.anim)
+        pos, col, tri = self._path_geometry()
         self.path_vao = None
         if len(pos):
             self.path_vbo = ctx.buffer(np.hstack([pos, col]).astype("f4").tobytes())
@@ -749,6 +749,25 @@ class Renderer:
             self._set(prog, "u_texel", 1.0 / SHADOW_SIZE)
             self._set(prog, "u_shadow", 0)
         self._set(self.ground_prog, "u_grid_color", GRID)
+
+    # What the scene holds; a subclass drawing several dogs (quadwalk.batch.crowd)
+    # overrides these four and nothing else.
+    def _dog_mesh(self) -> Any:
+        """The skinned mesh drawn (positions, normals, colors, joints, weights, indices)."""
+        return dog_mesh_for(self.anim.skeleton)
+
+    def _bones(self, k: int) -> NDArray[np.float64]:
+        """Skinning matrices (J, 4, 4) of frame ``k`` for :meth:`_dog_mesh`'s joints."""
+        return bone_matrices(self.anim, k)
+
+    def _shadow_box(self, k: int) -> tuple[NDArray[np.float64], float]:
+        """Centre (3,) and half width (m) of the sun's shadow box in frame ``k``."""
+        size = self.anim.skeleton.size
+        return self.anim.root_position[k] + np.array([0.0, 0.0, 0.3 * size]), 0.8 * size
+
+    def _path_geometry(self) -> tuple[NDArray, NDArray, NDArray]:
+        """Ribbon vertices, colours and triangles drawn on the ground (see path_triangles)."""
+        return path_triangles(self.anim)
 
     @staticmethod
     def _set(prog: Any, name: str, value: Any) -> None:
@@ -797,12 +816,12 @@ class Renderer:
             raise InputError(f"frame {k} out of range 0..{anim.n_frames - 1}")
         size = anim.skeleton.size
         w, h = self.size
-        slot.dog_vbo.write(self.skin.skin(bone_matrices(anim, k)).tobytes())
+        slot.dog_vbo.write(self.skin.skin(self._bones(k)).tobytes())
 
         # Sun shadow map: a tight orthographic box around the dog.
-        centre = anim.root_position[k] + np.array([0.0, 0.0, 0.3 * size])
+        centre, half = self._shadow_box(k)
         light_view = look_at(centre + self.sun * 4.0 * size, centre, np.array([0.0, 0.0, 1.0]))
-        light_vp = orthographic(0.8 * size, 0.5 * size, 8.0 * size) @ light_view
+        light_vp = orthographic(half, 0.5 * size, 8.0 * size) @ light_view
         slot.shadow_fbo.use()
         slot.shadow_fbo.clear(depth=1.0)
         ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)

@@ -198,11 +198,14 @@ def render_videos(
     progress: bool = True,
     crf: int = 21,
     on_frame: Callable[[int, int], None] | None = None,
+    make_renderer: Callable[[Animation, tuple[int, int], str], Renderer] | None = None,
 ) -> list[RenderResult]:
     """Render several videos of ``anim`` in one pass over the frames.
 
     ``on_frame(done, total)`` is called after each rendered frame (for a
     progress display elsewhere than a terminal, such as the editor's).
+    ``make_renderer(anim, size, camera)`` makes the renderer (default
+    :class:`~quadwalk.render.gl.Renderer`; a crowd's draws several dogs).
 
     Frames are rendered once, at the first spec's size and the highest frame
     rate asked for; the other outputs get them downscaled (box filter, which
@@ -239,7 +242,7 @@ def render_videos(
     name = ", ".join(s.file.name for s in specs)
     bar = Progress(int(wanted.sum()), name) if progress else None
     with contextlib.ExitStack() as stack:
-        r = stack.enter_context(Renderer(anim, base, camera))
+        r = stack.enter_context((make_renderer or Renderer)(anim, base, camera))
         writers: list[Any] = []
         for s in specs:
             tmp = stack.enter_context(atomic_path(s.file))
