@@ -3,6 +3,7 @@ the manifest, and a killed run resumed to the same set without partial files."""
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
@@ -16,7 +17,7 @@ import pytest
 
 from quadwalk.animate import walk
 from quadwalk.animation import load_animation
-from quadwalk.batch.run import make_shard, run_batch, sha256
+from quadwalk.batch.run import Progress, make_shard, run_batch, sha256
 from quadwalk.batch.spec import DEFAULTS, SpecError, parse_spec
 from quadwalk.cli import main
 from quadwalk.path import parse_path_graph
@@ -230,3 +231,32 @@ def test_an_incomplete_shard_directory_is_made_again(one_worker, tmp_path) -> No
     assert (out / ".shard-00002.elsewhere-1.tmp").is_dir()
     (out / ".shard-00002.elsewhere-1.tmp").rmdir()
     assert tree(out) == tree(one_worker)
+
+
+class Tty(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_bar_on_a_terminal_and_lines_in_a_log(monkeypatch) -> None:
+    clock = iter([0.0, 2.0, 2.05, 4.0, 8.0])
+    monkeypatch.setattr(time, "perf_counter", lambda: next(clock))
+    tty = Tty()
+    bar = Progress(10, done=2, stream=tty)
+    bar.update(4)  # 6/10 after 2 s: 4 made, 2 items/s, 2 s left
+    assert (
+        tty.getvalue()
+        == "\r"
+        + "batch ["
+        + "#" * 14
+        + " " * 10
+        + "] 6/10 items 2.00 items/s ETA 0:00:02 (elapsed 0:00:02)"
+    )
+    bar.update(1)  # 0.05 s later: not redrawn (10 redraws a second at most)
+    assert tty.getvalue().count("\r") == 1
+    log = io.StringIO()
+    bar = Progress(10, stream=log, interval=5.0)
+    bar.update(5)  # the first line at once, then every 5 s and at the end
+    assert log.getvalue().splitlines() == [
+        "batch [############            ] 5/10 items 1.25 items/s ETA 0:00:04 (elapsed 0:00:04)"
+    ]

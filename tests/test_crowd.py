@@ -154,3 +154,11 @@ def test_cli_bad_scene_one_line_exit_2_and_nothing_written(tmp_path, capsys) -> 
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and "scene.dogs[0].gait" in err
     assert list(tmp_path.iterdir()) == [scene]
+
+
+def test_cli_bad_output_refused_before_any_work(tmp_path, capsys) -> None:
+    code = main(["crowd", "fig2-missing.json", "-o", str(tmp_path / "c.glb"),
+                 "-o", str(tmp_path / "c.txt")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "c.txt: unknown output format '.txt'" in err
+    assert list(tmp_path.iterdir()) == []

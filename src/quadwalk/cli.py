@@ -389,8 +389,12 @@ def cmd_batch(args: argparse.Namespace) -> int:
 
 
 def cmd_crowd(args: argparse.Namespace) -> int:
-    from quadwalk.batch.crowd import load_scene, walk_crowd, write_crowd
+    from quadwalk.batch.crowd import check_crowd_output, load_scene, walk_crowd, write_crowd
+    from quadwalk.render.gl import parse_size
 
+    for out in args.output:  # every output refused before any work
+        check_crowd_output(out)
+    parse_size(args.size)
     scene = load_scene(args.scene)
     crowd = walk_crowd(scene, budget=cli_budget(args))
     for out in args.output:

@@ -459,6 +459,22 @@ class CrowdRenderer(Renderer):
         )
 
 
+CROWD_FORMATS = (".glb", ".mp4", ".gif", ".png")
+
+
+def check_crowd_output(out: str | os.PathLike[str]) -> FilePath:
+    """``out`` if the crowd can be written there (by its extension), else an InputError."""
+    from quadwalk.util import check_output_file
+
+    target = check_output_file(out)
+    if target.suffix.lower() not in CROWD_FORMATS:
+        raise InputError(
+            f"{out}: unknown output format {target.suffix or '(none)'!r} "
+            f"(use {', '.join(CROWD_FORMATS)})"
+        )
+    return target
+
+
 def write_crowd(
     crowd: Crowd,
     out: str | os.PathLike[str],
@@ -472,7 +488,7 @@ def write_crowd(
     from quadwalk.render.gl import parse_size
     from quadwalk.render.video import VideoSpec, check_video_fps, output_format, render_videos
 
-    out = FilePath(out)
+    out = check_crowd_output(out)
     ext = out.suffix.lower()
     if ext == ".glb":
         export_crowd_gltf(crowd, out)

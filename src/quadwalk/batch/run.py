@@ -213,8 +213,8 @@ class Progress:
         self.t0 = time.perf_counter()
         self._last = -math.inf
 
-    def line(self) -> str:
-        dt = time.perf_counter() - self.t0
+    def line(self, now: float | None = None) -> str:
+        dt = (time.perf_counter() if now is None else now) - self.t0
         made = self.done - self.start_done
         rate = made / dt if dt > 0 else 0.0
         left = self.total - self.done
@@ -231,11 +231,11 @@ class Progress:
         now = time.perf_counter()
         if self.tty:
             if now - self._last >= 0.1 or self.done >= self.total:
-                self.stream.write("\r" + self.line())
+                self.stream.write("\r" + self.line(now))
                 self.stream.flush()
                 self._last = now
         elif now - self._last >= self.interval or self.done >= self.total:
-            self.stream.write(self.line() + "\n")
+            self.stream.write(self.line(now) + "\n")
             self.stream.flush()
             self._last = now
 
