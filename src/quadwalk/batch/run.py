@@ -19,7 +19,7 @@ SHA-256), keeps the complete ones, removes what killed workers left behind
 and makes only the rest.
 
 Engines: ``local`` runs shards in-process (``workers=1``) or on a
-``concurrent.futures.ProcessPoolExecutor`` of spawned processes (standard
+``concurrent.futures.ProcessPoolExecutor`` of fork-server processes (standard
 library only); ``ray`` submits every shard as one Ray task at once and gathers
 the results once (a local Ray, or a cluster by ``address``: then ``DIR`` must be
 a file system every node shares). Workers write their shards themselves; the
@@ -390,11 +390,16 @@ def _run_pool(
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    # Spawned, not forked: workers start clean (no inherited threads or GL state)
-    # and import the same quadwalk (sys.path travels with spawn).
-    ex = ProcessPoolExecutor(
-        max_workers=min(workers, len(todo)), mp_context=mp.get_context("spawn")
-    )
+    # Not forked from this process: workers start clean (no inherited threads or GL
+    # state) and import the same quadwalk (sys.path travels with them). A fork server
+    # that has imported the motion code once forks each worker ready to go; where
+    # there is none (Windows, macOS) each worker is spawned and imports it itself.
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(["quadwalk.batch.run", "quadwalk.animate", "quadwalk.metrics"])
+    else:
+        ctx = mp.get_context("spawn")
+    ex = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx)
     try:
         futures = {ex.submit(make_shard, spec.doc, str(out), k): k for k in todo}
         pending = set(futures)
