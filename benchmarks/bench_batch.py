@@ -44,7 +44,8 @@ def main() -> None:
                  logging_level="WARNING", runtime_env=ray_runtime_env())  # fmt: skip
         print(f"Ray local cluster (2 CPUs) started in {time.perf_counter() - t0:.1f} s")
         runs["ray, 2 workers"] = []
-    print(f"{args.count} items, shards of 2, {os.cpu_count()} cores (a shared machine)")
+    load = os.getloadavg()[0]
+    print(f"{args.count} items, shards of 2, {os.cpu_count()} cores, load average {load:.1f}")
     try:
         with tempfile.TemporaryDirectory() as tmp:
             for r in range(args.rounds):
@@ -73,6 +74,8 @@ def main() -> None:
         t = med["ray, 2 workers"]
         print(f"Ray overhead at 2 workers: {t / two - 1:+.1%} wall time against local")
     print("item files byte-identical across all engines and worker counts: yes")
+    print(f"load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end: above the "
+          "number of cores the workers share the machine and the ratio falls short")  # fmt: skip
 
 
 if __name__ == "__main__":
