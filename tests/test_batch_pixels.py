@@ -112,3 +112,20 @@ def test_a_batch_with_renders_writes_frames_and_labels(tmp_path) -> None:
     from PIL import Image
 
     assert Image.open(tmp_path / "set" / files[0]).size == (160, 120)
+
+
+def test_mp4_renders_under_two_workers_match_their_labels(tmp_path) -> None:
+    import imageio_ffmpeg
+
+    render = {"width": 96, "height": 64, "every": 30, "format": "mp4"}
+    doc = {"count": 2, "seed": 4, "shard_size": 1, "fps": [15], "laps": 1, "render": render}
+    spec = parse_spec(doc | {"paths": {"example": 1}})
+    run_batch(spec, tmp_path / "set", workers=2, progress=False)
+    items = json.loads((tmp_path / "set" / "manifest.json").read_text())["items"]
+    for item in items:
+        d = tmp_path / "set" / item["render"]["dir"]
+        gen = imageio_ffmpeg.read_frames(str(d / "frames.mp4"))
+        meta = next(gen)
+        assert meta["codec"] == "h264" and tuple(meta["size"]) == (96, 64)
+        with np.load(d / "labels.npz") as z:
+            assert sum(1 for _ in gen) == len(z["frame"]) == len(range(0, item["frames"], 30))
