@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -20,6 +21,7 @@ from quadwalk.animation import load_animation
 from quadwalk.batch.run import Progress, make_shard, run_batch, sha256
 from quadwalk.batch.spec import DEFAULTS, SpecError, parse_spec
 from quadwalk.cli import main
+from quadwalk.errors import InputError
 from quadwalk.path import parse_path_graph
 
 #: Small, quick items: short walks at a low frame rate, every kind of path.
@@ -260,3 +262,17 @@ def test_progress_bar_on_a_terminal_and_lines_in_a_log(monkeypatch) -> None:
     assert log.getvalue().splitlines() == [
         "batch [############            ] 5/10 items 1.25 items/s ETA 0:00:04 (elapsed 0:00:04)"
     ]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"workers": 0}, "--workers must be an integer 1..1024, got 0"),
+        ({"engine": "dask"}, "--engine must be one of local, ray, got 'dask'"),
+        ({"address": "ray://x:10001"}, "--address applies to --engine ray only"),
+    ],
+)
+def test_bad_engine_arguments_are_refused_before_any_file(tmp_path, kwargs, message) -> None:
+    with pytest.raises(InputError, match=re.escape(message)):
+        run_batch(parse_spec(SMALL), tmp_path / "set", progress=False, **kwargs)
+    assert not (tmp_path / "set").exists()
