@@ -219,6 +219,31 @@ def test_a_killed_run_resumes_to_the_same_set_without_partial_files(one_worker, 
     assert tree(out) == tree(one_worker)
 
 
+def test_sigterm_stops_the_workers_and_leaves_only_complete_shards(tmp_path) -> None:
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps(SMALL | {"count": 12}))  # far from done at the first shard
+    out = tmp_path / "set"
+    code = "import sys; from quadwalk.cli import main; sys.exit(main(sys.argv[1:]))"
+    argv = [sys.executable, "-c", code, "batch", str(spec), "-o", str(out), "--workers", "2"]
+    env = os.environ | {"PYTHONPATH": str(FilePath(__file__).resolve().parents[1] / "src")}
+    proc = subprocess.Popen(
+        argv, env=env, start_new_session=True, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        t0 = time.monotonic()
+        while not list(out.glob("shard-*")) and time.monotonic() - t0 < 120:
+            time.sleep(0.05)
+        proc.terminate()  # the driver only: it stops its workers itself
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 143 and "quadwalk: terminated" in err
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
+    assert not (out / "manifest.json").exists()
+    _complete(out)
+
+
 def test_an_incomplete_shard_directory_is_made_again(one_worker, tmp_path) -> None:
     import shutil
 
