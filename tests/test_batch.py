@@ -301,3 +301,11 @@ def test_bad_engine_arguments_are_refused_before_any_file(tmp_path, kwargs, mess
     with pytest.raises(InputError, match=re.escape(message)):
         run_batch(parse_spec(SMALL), tmp_path / "set", progress=False, **kwargs)
     assert not (tmp_path / "set").exists()
+
+
+def test_progress_counts_items_not_only_shards(tmp_path) -> None:
+    tty = Tty()
+    run_batch(parse_spec(SMALL | {"count": 3, "shard_size": 3}), tmp_path / "s", stream=tty)
+    shown = re.findall(r"\] (\d)/3 items", tty.getvalue())
+    assert shown[-1] == "3" and set(shown) > {"3"}, shown  # items of the one shard, as made
+    assert "ETA" in tty.getvalue()

@@ -83,12 +83,18 @@ def _temp_dir(out: FilePath, k: int) -> FilePath:
     return out / f".{shard_name(k)}.{socket.gethostname()}-{os.getpid()}.tmp"
 
 
-def make_shard(spec_doc: dict[str, Any], out_dir: str, k: int) -> list[dict[str, Any]]:
+def make_shard(
+    spec_doc: dict[str, Any],
+    out_dir: str,
+    k: int,
+    on_item: Callable[[], None] | None = None,
+) -> list[dict[str, Any]]:
     """Make shard ``k`` of the data set in ``out_dir``; returns its item records.
 
     Runs in a worker: everything it needs is in its arguments (the spec as a
     plain dict), and it writes the shard itself, atomically (see the module
     docstring). A shard already complete is left alone and its records returned.
+    ``on_item()`` is called after each item (in-process progress).
     """
     from quadwalk.animation import save_animation
     from quadwalk.batch.items import walk_item
@@ -133,6 +139,8 @@ def make_shard(spec_doc: dict[str, Any], out_dir: str, k: int) -> list[dict[str,
                     "files": [f"{shard_name(k)}/{item_name(i)}/{f}" for f in files],
                 }
             records.append(_finite(rec))
+            if on_item is not None:
+                on_item()
         doc = {"format": MANIFEST_FORMAT, "shard": k, "items": records}
         (tmp / "shard.json").write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
         try:
@@ -163,6 +171,16 @@ def read_shard(final: FilePath, spec: BatchSpec, k: int) -> list[dict[str, Any]]
     except (OSError, ValueError, KeyError, TypeError):
         return None
     return records
+
+
+#: Seconds between looks at the shards under way, for the progress bar.
+POLL = 0.5
+
+
+def items_under_way(out: FilePath) -> int:
+    """Items already written into shard temporaries (each item file appears whole, by
+    rename): the progress of shards not yet complete, whoever makes them."""
+    return sum(len(list(t.glob("item-*.npz"))) for t in out.glob(".shard-*.tmp"))
 
 
 def clear_stale(out: FilePath) -> list[FilePath]:
@@ -227,7 +245,12 @@ class Progress:
         )
 
     def update(self, n: int) -> None:
-        self.done += n
+        """``n`` more items done."""
+        self.show(self.done + n)
+
+    def show(self, done: int) -> None:
+        """``done`` items done in all (the count never goes back)."""
+        self.done = max(self.done, min(int(done), self.total))
         now = time.perf_counter()
         if self.tty:
             if now - self._last >= 0.1 or self.done >= self.total:
@@ -339,9 +362,14 @@ def run_batch(
     if bar is not None and kept:
         (bar.stream).write(f"batch: {len(kept)} of {spec.n_shards} shards already complete\n")
 
-    def tick(k: int) -> None:
+    finished = [done_items]
+
+    def tick(k: int | None) -> None:
+        """Shard ``k`` finished (None: none); count the items of shards under way too."""
+        if k is not None:
+            finished[0] += len(spec.shard_items(k))
         if bar is not None:
-            bar.update(len(spec.shard_items(k)))
+            bar.show(finished[0] + items_under_way(out))
 
     try:
         if todo:
@@ -349,8 +377,7 @@ def run_batch(
                 _run_ray(spec, out, todo, workers, address, tick)
             elif workers == 1:
                 for k in todo:
-                    make_shard(spec.doc, str(out), k)
-                    tick(k)
+                    make_shard(spec.doc, str(out), k, on_item=lambda: tick(None))
             else:
                 _run_pool(spec, out, todo, workers, tick)
     finally:
@@ -385,7 +412,11 @@ def run_batch(
 
 
 def _run_pool(
-    spec: BatchSpec, out: FilePath, todo: Sequence[int], workers: int, tick: Callable[[int], None]
+    spec: BatchSpec,
+    out: FilePath,
+    todo: Sequence[int],
+    workers: int,
+    tick: Callable[[int | None], None],
 ) -> None:
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -404,10 +435,11 @@ def _run_pool(
         futures = {ex.submit(make_shard, spec.doc, str(out), k): k for k in todo}
         pending = set(futures)
         while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            finished, pending = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
             for f in finished:
                 f.result()  # a worker's error stops the run, naming the item
                 tick(futures[f])
+            tick(None)
     except BaseException:
         # Interrupted or failed: stop the workers now (their shards stay unmade,
         # their temporaries are removed below), not after the queue drains.
@@ -440,7 +472,7 @@ def _run_ray(
     todo: Sequence[int],
     workers: int,
     address: str | None,
-    tick: Callable[[int], None],
+    tick: Callable[[int | None], None],
 ) -> None:
     try:
         import ray
@@ -460,9 +492,10 @@ def _run_ray(
         shard_of = {r.hex(): k for r, k in zip(refs, todo, strict=True)}
         pending = list(refs)
         while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
+            ready, pending = ray.wait(pending, num_returns=1, timeout=POLL)
             for r in ready:
                 tick(shard_of[r.hex()])
+            tick(None)
         try:
             ray.get(refs)  # gathered once: raises the first task's error
         except ray.exceptions.RayTaskError as e:
