@@ -162,3 +162,19 @@ def test_cli_bad_output_refused_before_any_work(tmp_path, capsys) -> None:
     err = capsys.readouterr().err
     assert code == 2 and "c.txt: unknown output format '.txt'" in err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("mode", ["fixed", "follow", "top"])
+def test_every_dog_is_in_view_of_every_crowd_camera(crowd, mode) -> None:
+    from quadwalk.batch.crowd import crowd_camera
+    from quadwalk.batch.pixels import extrinsics, intrinsics, project
+    from quadwalk.render.gl import FrameCamera
+
+    tr = crowd_camera(crowd, mode)
+    W, H = 640, 360
+    for k in range(0, crowd.n_frames, 10):
+        cam = FrameCamera(tr.eye[k], tr.target[k], tr.up, tr.fov, 0.05, tr.far)
+        roots = np.array([a.root_position[k] for a in crowd.anims])
+        uv, z = project(roots, intrinsics(cam, (W, H)), extrinsics(cam))
+        assert (z > 0).all()
+        assert ((uv >= 0) & (uv < [W, H])).all(), (mode, k, uv)

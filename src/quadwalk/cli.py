@@ -398,7 +398,7 @@ def cmd_crowd(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     crowd = walk_crowd(scene, budget=cli_budget(args))
     for out in args.output:
-        print(write_crowd(crowd, out, size=args.size, fps=args.fps))
+        print(write_crowd(crowd, out, size=args.size, fps=args.fps, camera=args.camera))
     c = crowd.closest
     if c is None:
         print("one dog: no closest approach")
@@ -438,6 +438,10 @@ def add_batch_parsers(sub: Any, limits: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     c.add_argument("--size", default="1280x720", help="video WxH pixels (default 1280x720)")
     c.add_argument("--fps", type=float, help="video frame rate (default 30)")
+    c.add_argument(
+        "--camera", choices=["fixed", "follow", "top"], default="fixed",
+        help="fixed: the whole scene (default); follow: the dogs, closer; top: from above",
+    )  # fmt: skip
     c.set_defaults(func=cmd_crowd)
 
 

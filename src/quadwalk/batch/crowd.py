@@ -44,7 +44,7 @@ from quadwalk.render.gl import CameraTrack, Renderer, bone_matrices, path_triang
 DOG_KEYS = ("graph", "speed", "gait", "size", "laps", "start", "delay", "ease_arcs")
 SCENE_KEYS = ("dogs", "fps", "name")
 MAX_DOGS = 50
-CROWD_CAMERAS = ("fixed", "top")
+CROWD_CAMERAS = ("fixed", "follow", "top")
 
 
 @dataclass(frozen=True)
@@ -390,22 +390,36 @@ TINTS = np.array(
 
 
 def crowd_camera(crowd: Crowd, mode: str = "fixed") -> CameraTrack:
-    """A still camera over every dog's whole walk: ``fixed`` (elevated, from the
-    south) or ``top`` (straight down, north up)."""
+    """The crowd's camera for every frame: ``fixed`` (still, elevated, from the south,
+    over every dog's whole walk), ``top`` (still, straight down, north up) or
+    ``follow`` (from the south-west, aimed at the dogs' centre and as far away as
+    their spread needs, both smoothed over about a second)."""
+    from scipy.ndimage import gaussian_filter1d
+
     if mode not in CROWD_CAMERAS:
         raise InputError(f"unknown crowd camera {mode!r} (use {', '.join(CROWD_CAMERAS)})")
-    P = np.concatenate([a.root_position[:, :2] for a in crowd.anims])
+    R = np.stack([a.root_position[:, :2] for a in crowd.anims])  # (N, F, 2)
     size = max(a.skeleton.size for a in crowd.anims)
-    lo, hi = P.min(axis=0) - 0.8 * size, P.max(axis=0) + 0.8 * size
+    F = crowd.n_frames
+    up = np.array([0.0, 0.0, 1.0])
+    if mode == "follow":
+        fps = crowd.scene.fps
+        lo, hi = R.min(axis=0), R.max(axis=0)  # (F, 2): the dogs' box, frame by frame
+        c = gaussian_filter1d((lo + hi) / 2, 0.8 * fps, axis=0, mode="nearest")
+        half = gaussian_filter1d(np.max(hi - lo, axis=1) / 2, 0.8 * fps, mode="nearest")
+        half = np.maximum(half + 0.8 * size, 1.5 * size)
+        target = np.column_stack([c, np.full(F, 0.3 * size)])
+        eye = target + half[:, None] * np.array([-1.15, -2.0, 1.45])
+        return CameraTrack(eye, target, up, np.radians(40.0), 80.0)
+    lo, hi = R.reshape(-1, 2).min(axis=0) - 0.8 * size, R.reshape(-1, 2).max(axis=0) + 0.8 * size
     c = (lo + hi) / 2
     half = float(max((hi - lo).max() / 2, 1.0))
-    F = crowd.n_frames
     target = np.tile([c[0], c[1], 0.0], (F, 1))
     if mode == "top":
-        eye = target + np.array([0.0, 0.0, 2.8 * half])
+        eye = target + np.array([0.0, 0.0, 2.6 * half])
         return CameraTrack(eye, target, np.array([0.0, 1.0, 0.0]), np.radians(40.0), 6 * half)
-    eye = target + np.array([0.0, -1.45 * half, 1.05 * half])
-    return CameraTrack(eye, target, np.array([0.0, 0.0, 1.0]), np.radians(45.0), 8.0 * half)
+    eye = target + np.array([0.0, -1.2 * half, 0.85 * half])
+    return CameraTrack(eye, target, up, np.radians(45.0), 8.0 * half)
 
 
 class CrowdRenderer(Renderer):
