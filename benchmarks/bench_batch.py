@@ -7,7 +7,9 @@ change of load on a shared machine hits all three alike; the figures are medians
 over rounds. Wall times are end to end as a user sees them (spawning and importing in
 the workers included); Ray's cluster is started once, before the rounds, as a cluster
 would be (its start-up is printed apart). The three sets are checked byte-identical.
-Target: the 2-worker/1-worker ratio approaches the number of cores.
+Target: the 2-worker/1-worker ratio approaches the number of cores. On a shared
+machine it cannot pass what the scheduler gives two busy processes over one, which the
+benchmark measures (a pure-Python spin, at the start and at the end) and prints beside it.
 """
 
 from __future__ import annotations
@@ -21,6 +23,31 @@ from pathlib import Path as FilePath
 
 from quadwalk.batch.run import ray_runtime_env, run_batch
 from quadwalk.batch.spec import parse_spec
+
+
+def _spin(seconds: float, q) -> None:
+    t0, n = time.perf_counter(), 0
+    while time.perf_counter() - t0 < seconds:
+        n += 1
+    q.put(n)
+
+
+def attainable(workers: int = 2, seconds: float = 2.0) -> float:
+    """How much more CPU ``workers`` busy processes get here than one, now: on an idle
+    machine the number of cores, on a shared one (fair-share scheduling per session,
+    as Linux's autogroup does) as little as 1. The ceiling of the batch's ratio."""
+    import multiprocessing as mp
+
+    def run(k: int) -> int:
+        q = mp.Queue()
+        ps = [mp.Process(target=_spin, args=(seconds, q)) for _ in range(k)]
+        for p in ps:
+            p.start()
+        for p in ps:
+            p.join()
+        return sum(q.get() for _ in range(k))
+
+    return run(workers) / run(1)
 
 
 def tree(d: FilePath) -> dict[str, bytes]:
@@ -45,6 +72,7 @@ def main() -> None:
         print(f"Ray local cluster (2 CPUs) started in {time.perf_counter() - t0:.1f} s")
         runs["ray, 2 workers"] = []
     load = os.getloadavg()[0]
+    ceiling = attainable()
     print(f"{args.count} items, shards of 2, {os.cpu_count()} cores, load average {load:.1f}")
     try:
         with tempfile.TemporaryDirectory() as tmp:
@@ -69,13 +97,15 @@ def main() -> None:
         each = ", ".join(f"{x:.1f}" for x in runs[k])
         print(f"{k:18} {t:8.2f} {args.count / t:8.2f}   ({each})")
     one, two = med["local, 1 worker"], med["local, 2 workers"]
-    print(f"scaling 2 workers / 1 worker: {one / two:.2f}x (ideal {min(2, os.cpu_count() or 1)})")
+    ideal = min(2, os.cpu_count() or 1)
+    print(f"scaling 2 workers / 1 worker: {one / two:.2f}x (ideal {ideal}; 2 busy processes "
+          f"got {ceiling:.2f}x the CPU of one here at the start)")  # fmt: skip
     if "ray, 2 workers" in med:
         t = med["ray, 2 workers"]
         print(f"Ray overhead at 2 workers: {t / two - 1:+.1%} wall time against local")
     print("item files byte-identical across all engines and worker counts: yes")
-    print(f"load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end: above the "
-          "number of cores the workers share the machine and the ratio falls short")  # fmt: skip
+    print(f"load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end; 2 busy "
+          f"processes got {attainable():.2f}x the CPU of one at the end")  # fmt: skip
 
 
 if __name__ == "__main__":
