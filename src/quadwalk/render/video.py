@@ -263,12 +263,15 @@ def render_videos(
     progress: bool = True,
     crf: int = 21,
     on_frame: Callable[[int, int], None] | None = None,
+    make_renderer: Callable[[Animation, tuple[int, int], str], Renderer] | None = None,
 ) -> list[RenderResult]:
     """Render several videos of ``anim`` in one pass over the frames.
 
     ``on_frame(done, total)`` is called after each rendered frame (for a
     progress display of one's own, such as the editor's); ``progress`` shows
-    :class:`Progress` on stderr.
+    :class:`Progress` on stderr. ``make_renderer(anim, size, camera)`` makes the
+    renderer (default :class:`~quadwalk.render.gl.Renderer`; a crowd's draws
+    several dogs).
 
     Frames are rendered once, at the first spec's size and the highest frame
     rate asked for; the other outputs get them downscaled (box filter, which
@@ -307,7 +310,7 @@ def render_videos(
     name = ", ".join(s.file.name for s in specs)
     bar = Progress(int(wanted.sum()), name) if progress else None
     with contextlib.ExitStack() as stack:
-        r = stack.enter_context(Renderer(anim, base, camera))
+        r = stack.enter_context((make_renderer or Renderer)(anim, base, camera))
         writers: list[Any] = []
         scratch = FilePath(stack.enter_context(tempfile.TemporaryDirectory(prefix="quadwalk-")))
         for k, (s, p) in enumerate(zip(specs, picks, strict=True)):
