@@ -63,7 +63,7 @@ def test_count_and_seed_alone_are_a_spec_with_the_documented_defaults() -> None:
         ({"count": 2.5, "seed": 1}, "spec.count: must be an integer, got 2.5"),
         ({"count": 3, "seed": 1, "gaits": ["trott"]}, "spec.gaits[0]: must be one of auto,"),
         ({"count": 3, "seed": 1, "size": [2, 1]}, "spec.size: low 2 is above high 1"),
-        ({"count": 3, "seed": 1, "render": {"camera": "side"}}, "spec.render.camera: must be"),
+        ({"count": 3, "seed": 1, "render": {"camera": "drone"}}, "spec.render.camera: must be"),
         ({"count": 3, "seed": 1, "paths": {"random": 0, "route": 0, "example": 0}}, "spec.paths"),
         ([1, 2], "spec: must be an object"),
     ],
