@@ -33,7 +33,7 @@ from quadwalk.body.ik import (
     hind_leg_ik,
     limit_violations,
 )
-from quadwalk.body.skeleton import LEGS, Skeleton, dog_skeleton
+from quadwalk.body.skeleton import LEGS, Proportions, Skeleton, dog_skeleton
 from quadwalk.body.torso import (
     LEAN_RAMP_TIME,
     ballistic_height,
@@ -124,12 +124,19 @@ class Plan:
         return tl.track.gaits[int(tl.gait_index[frame])]
 
 
-def plan_walk(path: Path, spec: WalkSpec, graph: PathGraph | None = None) -> Plan:
+def plan_walk(
+    path: Path,
+    spec: WalkSpec,
+    graph: PathGraph | None = None,
+    proportions: Proportions | None = None,
+) -> Plan:
     """Timeline, footholds and path samples of one dog (no joint rotations yet).
 
     ``spec`` (from :func:`~quadwalk.walkspec.walk_spec`) holds the checked
     arguments; the exact frame count is checked against its budget before
-    anything per-frame beyond the timeline is made.
+    anything per-frame beyond the timeline is made. ``proportions`` (a rig's,
+    :mod:`quadwalk.rig`) puts the footholds under its own feet and sets its
+    swing clearance; default the Labrador's scaled by ``spec.size``.
     """
     g, size, lead, distance = spec.gait, spec.size, spec.lead, spec.distance
     sk = dog_skeleton(size)
@@ -138,7 +145,11 @@ def plan_walk(path: Path, spec: WalkSpec, graph: PathGraph | None = None) -> Pla
         distance, V, g, spec.hip_height, spec.fps, spec.pad, lead=lead, grid_step=spec.grid_step
     )
     check_frames(spec, len(tl.time))
-    feet = foot_schedule(path, tl, g, FOOTPRINT_X * size, FOOTPRINT_Y * size, CLEARANCE * size)
+    if proportions is None:
+        fx, fy, clear = FOOTPRINT_X * size, FOOTPRINT_Y * size, CLEARANCE * size
+    else:
+        fx, fy, clear = proportions.footprint_x, proportions.footprint_y, proportions.clearance
+    feet = foot_schedule(path, tl, g, fx, fy, clear)
 
     pts = path.evaluate(tl.s, extend=True)
     body_s = np.clip(tl.s_grid, *tl.body_range)

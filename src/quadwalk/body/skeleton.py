@@ -123,6 +123,50 @@ class Skeleton:
         return {k: v * self.size for k, v in HIND_LENGTHS.items()}
 
 
+@dataclass(frozen=True, eq=False)
+class Proportions:
+    """The measurements a walk is planned from; the Labrador's by default.
+
+    A rig's proportions come from its rest pose (:mod:`quadwalk.rig.measure`).
+    Speeds, strides and gait changes are Froude-scaled by ``hip_height``
+    (``size`` is ``hip_height`` over the Labrador's 0.37 m), footholds sit
+    under the rig's own feet and the swing clears the ground in proportion.
+
+    Parameters
+    ----------
+    hip_height, shoulder_height : float
+        Hip and shoulder joints above the ground at rest, metres.
+    hip_width, shoulder_width : float
+        Distance between the left and right hip (shoulder) joints, metres.
+    footprint_x, footprint_y : array, shape (4,)
+        Rest foot contact points relative to the body centre (LF RF LH RH),
+        metres, x forward, y left.
+    fore_length, hind_length : float
+        Length of the fore (hind) leg chain, joint to joint, metres.
+    clearance : float
+        Peak swing height, metres.
+    """
+
+    hip_height: float
+    shoulder_height: float
+    hip_width: float
+    shoulder_width: float
+    footprint_x: NDArray[np.float64]
+    footprint_y: NDArray[np.float64]
+    fore_length: float
+    hind_length: float
+    clearance: float
+
+    @property
+    def size(self) -> float:
+        """Froude-equivalent size: hip height over the Labrador's (1 = Labrador)."""
+        return self.hip_height / LABRADOR_HIP_HEIGHT
+
+
+#: Hip joints above the ground at size 1, metres (walkspec.HIP_HEIGHT).
+LABRADOR_HIP_HEIGHT = 0.37
+
+
 def dog_skeleton(size: float = 1.0) -> Skeleton:
     """The dog skeleton, scaled uniformly by ``size`` (1 = Labrador, withers 0.57 m)."""
     if not (np.isfinite(size) and size > 0):

@@ -1,0 +1,522 @@
+"""Driving a rig along a path: its proportions, the walk planned for them, IK on its own chains.
+
+:func:`measure` takes hip and shoulder height and width, leg chain lengths
+and the rest foot contact points from the rest pose; :func:`drive` plans the
+walk for them (timeline and Froude-scaled strides by the rig's hip height,
+footholds under its own feet, clearance in proportion; the planner of
+:func:`quadwalk.animate.plan_walk`), then poses every frame at once:
+
+* the root bone rides the path at its own arc length, with the lean of
+  eq. 5 (a roll about the ground line) and the body's bob;
+* every spine bone takes the path's heading at its own arc length, so the
+  spine follows the curve and the forelegs enter a turn first; the neck and
+  head turn toward a point ahead on the path (the head leads); the tail
+  trails with a lag and wags;
+* each leg is solved in its parent bone's frame: every joint keeps the sign
+  of its rest bend and all bends scale by one common factor (the redundant
+  degrees of freedom of a three- or four-segment leg follow the rest pose's
+  ratios, from plantigrade to unguligrade), found by bisection so that the
+  foot reaches its target exactly; the chain then swings and abducts onto
+  the target keeping its plane as upright as the body. The foot (last) bone
+  keeps its rest attitude, turned with the body, so its contact point — the
+  point that stands — is the IK target itself and never slides in stance.
+
+A leg's bends stay between :data:`FOLD_MIN` and its ``fold_max`` times the
+rest bends (the rig's joint limits); a target beyond them is refused before
+anything is written, naming the rig's own speed or turning limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from quadwalk.animate import HEAD_AIM, TAIL_LAG, Plan, plan_walk
+from quadwalk.body.skeleton import LABRADOR_HIP_HEIGHT, LEGS, Proportions
+from quadwalk.body.torso import wrap_angle
+from quadwalk.body.transforms import quaternions_from_matrices, rot_x, rot_z
+from quadwalk.budget import Budget
+from quadwalk.errors import InputError
+from quadwalk.path.graph import PathGraph, build_path
+from quadwalk.path.segments import Path
+from quadwalk.rig.chains import LEG_NAMES, Chains, Leg
+from quadwalk.rig.skeleton import Rig
+from quadwalk.walkspec import ReachError, walk_spec
+
+#: Least share of its rest bends a leg keeps (it never straightens fully or overextends).
+FOLD_MIN = 0.05
+#: Most share of its rest bends a leg takes, capped so no joint folds past 165 degrees.
+FOLD_MAX = 3.0
+_FOLD_CAP = np.radians(165.0)
+#: Peak swing height over hip height (the Labrador's 0.06 m over 0.37 m).
+CLEARANCE_SHARE = 0.06 / LABRADOR_HIP_HEIGHT
+TAIL_WAG = 0.1  # radians at the tip, per stride
+#: The trunk walks this share of the hip height lower than the rest pose stands,
+#: so legs modelled straight-ish at rest have room to reach fore and aft.
+STANCE_DROP = 0.04
+_BISECT = 48
+_BENT = 1.0  # radians of rest bends (summed) from which a leg folds by its own alone
+
+# Bends (radians, about the body's left axis, + turns the next bone backward)
+# given to a leg whose rest pose is nearly straight, by segment count.
+_DEFAULT_BENDS = {
+    ("H", 2): (0.0, 0.6),
+    ("H", 3): (0.0, 0.8, -0.8),
+    ("H", 4): (0.0, 0.4, 0.8, -0.8),
+    ("F", 2): (0.0, -0.5),
+    ("F", 3): (0.0, -0.5, 0.3),
+    ("F", 4): (0.0, 0.8, -0.6, 0.3),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class LegModel:
+    """One leg's rest geometry in quadwalk's world (see :func:`leg_model`)."""
+
+    leg: Leg
+    segments: NDArray[np.float64]  # (n, 3) rest joint-to-joint vectors, top to foot
+    rest_bend: NDArray[np.float64]  # (n,) signed rest bend at each joint (first 0)
+    bend: NDArray[np.float64]  # (n,) the bends the fold factor scales
+    fold_max: float
+    length: float  # sum of segment lengths, metres
+
+    def reach(self, fold: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Top-to-foot vectors in the rest frame at fold factors ``fold`` (...,) -> (..., 3)."""
+        phi = np.cumsum(fold[..., None] * self.bend - self.rest_bend, axis=-1)
+        c, s = np.cos(phi), np.sin(phi)
+        x, y, z = self.segments.T
+        return np.stack(
+            [np.sum(c * x + s * z, -1), np.broadcast_to(np.sum(y), c.shape[:-1]),
+             np.sum(c * z - s * x, -1)],
+            axis=-1,
+        )  # fmt: skip
+
+
+def _bends(seg: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Signed angles from each segment to the next about +y (the body's left)."""
+    a, b = seg[:-1], seg[1:]
+    # Rotation about +y takes (x, z) toward (x cos + z sin, z cos - x sin).
+    cross = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    dot = a[:, 0] * b[:, 0] + a[:, 2] * b[:, 2]
+    return np.concatenate([[0.0], np.arctan2(cross, dot)])
+
+
+def leg_model(rig: Rig, leg: Leg) -> LegModel:
+    """Segments, rest bends and fold range of a leg."""
+    pos = rig.rest_positions[list(leg.bones)]
+    seg = np.diff(pos, axis=0)
+    rest = _bends(seg)
+    n = len(seg)
+    # A leg modelled nearly straight cannot fold by scaling its own small bends:
+    # blend in a typical quadruped's (stifle forward, hock and elbow back).
+    pattern = np.resize(np.array(_DEFAULT_BENDS[(leg.name[1], min(max(n, 2), 4))]), n)
+    pattern[0] = 0.0
+    weight = max(0.0, 1.0 - float(np.sum(np.abs(rest))) / _BENT)
+    bend = rest + weight * pattern
+    nz = np.abs(bend) > 1e-6
+    cap = float(np.min(_FOLD_CAP / np.abs(bend[nz]))) if np.any(nz) else FOLD_MAX
+    length = float(np.sum(np.linalg.norm(seg, axis=1)))
+    return LegModel(leg, seg, rest, bend, min(FOLD_MAX, cap), length)
+
+
+@dataclass(frozen=True, eq=False)
+class RigGeometry:
+    """What :func:`drive` measures of a rig (quadwalk world, metres)."""
+
+    proportions: Proportions
+    centre: NDArray[np.float64]  # (2,) body centre over the ground at rest
+    contact: NDArray[np.float64]  # (4, 3) rest foot contact points
+    legs: tuple[LegModel, ...]
+
+
+def measure(rig: Rig, chains: Chains) -> RigGeometry:
+    """Hip and shoulder height and width, leg lengths and foot contact points at rest."""
+    pos = rig.rest_positions
+    tops = pos[[leg.top for leg in chains.legs]]
+    contact = pos[[leg.foot for leg in chains.legs]]
+    ground = contact[:, 2]
+    centre = np.array([tops[:, 0].mean(), tops[:, 1].mean()])
+    hip_h = float(np.mean(tops[2:, 2] - ground[2:]))
+    sh_h = float(np.mean(tops[:2, 2] - ground[:2]))
+    if hip_h <= 0 or sh_h <= 0:
+        raise InputError(
+            f"{rig.source}: the legs do not stand on the ground at rest (hip height "
+            f"{hip_h:.3g} m, shoulder height {sh_h:.3g} m); is the rig upright?"
+        )
+    models = tuple(leg_model(rig, leg) for leg in chains.legs)
+    if tops[0, 0] <= tops[2, 0]:
+        raise InputError(f"{rig.source}: the fore legs are not ahead of the hind legs")
+    prop = Proportions(
+        hip_height=hip_h,
+        shoulder_height=sh_h,
+        hip_width=float(abs(tops[2, 1] - tops[3, 1])),
+        shoulder_width=float(abs(tops[0, 1] - tops[1, 1])),
+        footprint_x=contact[:, 0] - centre[0],
+        footprint_y=contact[:, 1] - centre[1],
+        fore_length=float(np.mean([m.length for m in models[:2]])),
+        hind_length=float(np.mean([m.length for m in models[2:]])),
+        clearance=CLEARANCE_SHARE * hip_h,
+    )
+    return RigGeometry(prop, centre, contact, models)
+
+
+@dataclass(frozen=True, eq=False)
+class RigMotion:
+    """A rig driven along a path: F frames of B bones.
+
+    Attributes
+    ----------
+    rig, chains : the rig and its chains
+    time : array, shape (F,)
+        Seconds from the start.
+    local_rotation : array, shape (F, B, 4)
+        Every bone's rotation (x, y, z, w) in its parent bone's frame, the
+        file's own convention (a root bone: in the root space).
+    root_translation : array, shape (F, 3)
+        The root bone's translation in the root space (file units).
+    contact : array of bool, shape (F, 4)
+        Foot down, LF RF LH RH.
+    foot_target : array, shape (F, 4, 3)
+        Foot contact points in the file's world frame.
+    foot_world : array, shape (F, 4, 3)
+        The same in quadwalk's world (z up).
+    fold : array, shape (F, 4)
+        Each leg's fold factor (share of its rest bends).
+    plan : Plan
+        The walk plan (timeline, path samples, footholds).
+    geometry : RigGeometry
+    """
+
+    rig: Rig
+    chains: Chains
+    time: NDArray[np.float64]
+    local_rotation: NDArray[np.float64]
+    root_translation: NDArray[np.float64]
+    contact: NDArray[np.bool_]
+    foot_target: NDArray[np.float64]
+    foot_world: NDArray[np.float64]
+    fold: NDArray[np.float64]
+    plan: Plan
+    geometry: RigGeometry
+
+    @property
+    def fps(self) -> float:
+        """Frames per second."""
+        return float(self.plan.timeline.fps)
+
+
+def world_transforms(
+    rig: Rig, local_rotation: NDArray[np.float64], root_translation: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Forward kinematics in quadwalk's world: (F, B, 4) rotations and (F, 3) root
+    translation -> (F, B, 4, 4) bone transforms."""
+    from quadwalk.rig.skeleton import compose
+
+    F, B = local_rotation.shape[:2]
+    t = np.broadcast_to(rig.rest_translation, (F, B, 3)).copy()
+    roots = rig.parents < 0
+    t[:, roots] = root_translation[:, None]
+    L = compose(t, local_rotation, np.broadcast_to(rig.rest_scale, (F, B, 3)))
+    W = np.empty_like(L)
+    for b, p in enumerate(rig.parents):
+        W[:, b] = (rig.base if p < 0 else W[:, p]) @ L[:, b]
+    return W
+
+
+def _unit_rotation(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    return A / np.linalg.norm(A, axis=-2, keepdims=True)
+
+
+def _frame(u: NDArray[np.float64], n0: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Orthonormal frames (..., 3, 3) with columns u, n0 made perpendicular to u, u x n."""
+    n = n0 - np.sum(n0 * u, -1, keepdims=True) * u
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    return np.stack([u, n, np.cross(u, n)], axis=-1)
+
+
+def solve_leg(
+    model: LegModel, v: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """Fold factor and swing for top-to-foot vectors ``v`` (F, 3) in the leg parent's
+    rest frame: (fold (F,), swing rotations (F, 3, 3), reachable (F,))."""
+    d = np.linalg.norm(v, axis=-1)
+    lo = np.full(len(v), FOLD_MIN)
+    hi = np.full(len(v), model.fold_max)
+    d_lo = np.linalg.norm(model.reach(lo[:1]), axis=-1)[0]
+    d_hi = np.linalg.norm(model.reach(hi[:1]), axis=-1)[0]
+    ok = (d <= d_lo * (1 + 1e-9)) & (d >= d_hi * (1 - 1e-9))
+    # More fold, a shorter leg: bisect on the fold factor.
+    for _ in range(_BISECT):
+        mid = 0.5 * (lo + hi)
+        longer = np.linalg.norm(model.reach(mid), axis=-1) > d
+        lo = np.where(longer, mid, lo)
+        hi = np.where(longer, hi, mid)
+    fold = 0.5 * (lo + hi)
+    P = model.reach(fold)
+    left = np.array([0.0, 1.0, 0.0])
+    u = P / np.linalg.norm(P, axis=-1, keepdims=True)
+    w = v / np.maximum(d, 1e-12)[:, None]
+    swing = _frame(w, left) @ np.swapaxes(_frame(u, left), -1, -2)
+    return fold, swing, ok
+
+
+def _heading(path: Path, s: NDArray[np.float64]) -> NDArray[np.float64]:
+    return path.evaluate(s, extend=True).heading
+
+
+def drive(
+    rig: Rig,
+    chains: Chains,
+    path_graph_or_path: PathGraph | Path,
+    *,
+    speed: Any = 1.0,
+    gait: str = "walk",
+    fps: float = 60.0,
+    laps: float = 1.0,
+    start_stop: bool | None = None,
+    budget: Budget | None = None,
+    names: dict[str, str] | None = None,
+) -> RigMotion:
+    """Walk ``rig`` along a path graph, planned for its own proportions.
+
+    Parameters
+    ----------
+    rig, chains : from :func:`~quadwalk.rig.gltf.read_rig` and
+        :func:`~quadwalk.rig.chains.find_chains`
+    path_graph_or_path : PathGraph or Path
+    speed, gait, fps, laps, start_stop, budget
+        As for :func:`quadwalk.animate.walk`; speeds and gaits are
+        Froude-scaled by the rig's hip height.
+    names : dict
+        How messages call the arguments (command-line names).
+
+    Raises
+    ------
+    InputError, ReachError
+        Bad arguments, or a walk beyond this rig's legs (too fast, a turn
+        too tight), naming the rig's own limit; nothing is made.
+    """
+    path = path_graph_or_path
+    graph = None
+    if isinstance(path, PathGraph):
+        graph, path = path, build_path(path)
+    geo = measure(rig, chains)
+    spec = walk_spec(
+        path,
+        speed=speed,
+        gait=gait,
+        fps=fps,
+        laps=laps,
+        size=geo.proportions.size,
+        start_stop=start_stop,
+        budget=budget,
+        names=names,
+        refuse_too_fast=False,
+    )
+    plan = plan_walk(path, spec, graph, proportions=geo.proportions)
+    try:
+        return pose(rig, chains, geo, plan)
+    except LegReachError as e:
+        _refuse(rig, chains, geo, plan, e.leg, e.frame, e.far)
+        raise  # not reached: _refuse raises
+
+
+def _refuse(
+    rig: Rig, chains: Chains, geo: RigGeometry, plan: Plan, leg: int, frame: int, far: bool
+) -> None:
+    tl = plan.timeline
+    V = float(tl.speed[frame])
+    seg = int(plan.segment[frame])
+    label = plan.path.labels[seg]
+    k = float(plan.curvature[frame])
+    how = "stretch beyond" if far else "fold beyond"
+    where = f"on {label}" + (f" (radius {1 / abs(k):.3g} m)" if abs(k) > 1e-9 else "")
+    g = plan.gait_at(frame)
+    raise ReachError(
+        f"{rig.source}: at {V:.3g} m/s {where} the {LEG_NAMES[LEGS[leg]]} leg would {how} "
+        f"its reach ({geo.legs[leg].length:.3g} m of leg, hip height "
+        f"{geo.proportions.hip_height:.3g} m): too fast or too tight a turn for this rig's "
+        f"{g.name}; {rig_limits_text(rig, chains, g, V)}"
+    )
+
+
+def rig_limits_text(rig: Rig, chains: Chains, gait: Any, speed: float) -> str:
+    """The rig's fastest straight ``gait`` and tightest turn at ``speed``, as text."""
+    from quadwalk.rig.limits import max_speed, min_turning_radius
+
+    v = max_speed(rig, chains, gait)
+    text = f"its fastest {gait.name} is {v:.3g} m/s"
+    if speed <= v:
+        r = min_turning_radius(rig, chains, gait, speed)
+        text += f", its tightest turn at {speed:.3g} m/s is a radius of {r:.3g} m"
+    return text
+
+
+def leg_targets(
+    rig: Rig, geo: RigGeometry, plan: Plan
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Foot contact targets (F, 4, 3) and foot bone yaw (F,) in quadwalk's world."""
+    target = plan.feet.position.copy()
+    target[..., 2] += geo.contact[:, 2]
+    return target, plan.heading
+
+
+def pose(
+    rig: Rig,
+    chains: Chains,
+    geo: RigGeometry,
+    plan: Plan,
+) -> RigMotion:
+    """Every frame's bone rotations for a planned walk (see the module docstring).
+
+    Raises :class:`LegReachError` (leg, frame) when a foot target is beyond its leg.
+    """
+    tl = plan.timeline
+    path = plan.path
+    F, B = len(tl.s), len(rig)
+    s = tl.s
+    lean = plan.lean
+    rest = rig.rest_world
+    R0 = _unit_rotation(rest[:, :3, :3])
+    pos0 = rest[:, :3, 3]
+    scale0 = np.linalg.norm(rest[:, :3, :3], axis=-2)
+    if np.any(np.abs(scale0 / scale0[:, :1] - 1.0) > 1e-4):
+        bad = int(np.argmax(np.max(np.abs(scale0 / scale0[:, :1] - 1.0), axis=1)))
+        raise InputError(f"{rig.source}: bone {rig.names[bad]} has a non-uniform scale")
+    cx, cy = geo.centre
+    Rlean = rot_x(lean)
+
+    # Desired world rotations of the axial bones.
+    want: dict[int, NDArray[np.float64]] = {}
+    axial = list(chains.trunk) + list(chains.spine)
+    for i, b in enumerate(axial):
+        nxt = axial[i + 1] if i + 1 < len(axial) else (chains.neck[0] if chains.neck else b)
+        x = 0.5 * (pos0[b, 0] + pos0[nxt, 0])
+        want[b] = rot_z(_heading(path, s + x - cx)) @ Rlean @ R0[b]
+    chest = chains.spine[-1]
+    x_chest = 0.5 * (pos0[chest, 0] + pos0[chains.neck[0] if chains.neck else chest, 0])
+    chest_yaw = _heading(path, s + x_chest - cx)
+    if chains.neck:
+        x_head = float(pos0[chains.neck[-1], 0]) - cx
+        aim_at = HEAD_AIM * geo.proportions.size
+        pts = path.evaluate(s[:, None] + np.array([x_head, x_head + aim_at]), extend=True).position
+        aim = pts[:, 1] - pts[:, 0]
+        turn = wrap_angle(np.arctan2(aim[:, 1], aim[:, 0]) - chest_yaw)
+        n = len(chains.neck)
+        for k, b in enumerate(chains.neck):
+            want[b] = rot_z(chest_yaw + (k + 1) / n * turn) @ Rlean @ R0[b]
+    if chains.tail:
+        n = len(chains.tail)
+        wag = TAIL_WAG * np.sin(2 * np.pi * tl.phase)
+        for k, b in enumerate(chains.tail):
+            lag = tl.speed * TAIL_LAG * (k + 1)
+            yaw = _heading(path, s + pos0[b, 0] - cx - lag) + wag * (k + 1) / n
+            want[b] = rot_z(yaw) @ Rlean @ R0[b]
+
+    target, foot_yaw = leg_targets(rig, geo, plan)
+    leg_at = {leg.top: i for i, leg in enumerate(chains.legs)}
+    fold = np.zeros((F, 4))
+
+    root = int(np.flatnonzero(rig.parents < 0)[0])
+    if np.count_nonzero(rig.parents < 0) != 1:
+        raise InputError(f"{rig.source}: the rig has several root bones; one is needed")
+    d = pos0[root, 0] - cx
+    at = path.evaluate(s + d, extend=True)
+    drop = STANCE_DROP * geo.proportions.hip_height
+    z = pos0[root, 2] + plan.height - drop
+    off = np.stack([np.zeros(F), np.full(F, pos0[root, 1] - cy), z], -1)
+    root_pos = np.concatenate([at.position, np.zeros((F, 1))], -1)
+    root_pos += np.einsum("fij,fjk,fk->fi", rot_z(at.heading), Rlean, off)
+    if root not in want:
+        want[root] = rot_z(at.heading) @ Rlean @ R0[root]
+
+    Rw = np.empty((F, B, 3, 3))
+    Pw = np.empty((F, B, 3))
+    Q = np.empty((F, B, 4))
+    base_R = _unit_rotation(rig.base[:3, :3])
+    local_R0 = _unit_rotation(rig.rest_local[:, :3, :3])
+    for b in range(B):
+        p = int(rig.parents[b])
+        if b in leg_at:
+            i = leg_at[b]
+            _solve_into(rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw, want, fold)
+        if p < 0:
+            Pw[:, b] = root_pos
+            Rw[:, b] = want[b]
+            Q[:, b] = quaternions_from_matrices(base_R.T @ want[b])
+            continue
+        Pw[:, b] = Pw[:, p] + scale0[p, 0] * np.einsum(
+            "fij,j->fi", Rw[:, p], rig.rest_translation[b]
+        )
+        if b in want:
+            Rw[:, b] = want[b]
+            Q[:, b] = quaternions_from_matrices(np.swapaxes(Rw[:, p], -1, -2) @ want[b])
+        else:
+            Rw[:, b] = Rw[:, p] @ local_R0[b]
+            Q[:, b] = rig.rest_rotation[b]
+    # Root space translation: undo base (a similarity) on the root's world position.
+    inv = np.linalg.inv(rig.base)
+    root_t = root_pos @ inv[:3, :3].T + inv[:3, 3]
+    frame = rig.frame
+    assert frame is not None
+    return RigMotion(
+        rig,
+        chains,
+        np.asarray(tl.time, float),
+        Q,
+        root_t,
+        plan.feet.contact.copy(),
+        target @ frame,  # quadwalk -> file: frame^T v
+        target,
+        fold,
+        plan,
+        geo,
+    )
+
+
+def _solve_into(
+    rig: Rig,
+    geo: RigGeometry,
+    i: int,
+    parent: int,
+    Rw: NDArray[np.float64],
+    Pw: NDArray[np.float64],
+    R0: NDArray[np.float64],
+    scale0: NDArray[np.float64],
+    target: NDArray[np.float64],
+    foot_yaw: NDArray[np.float64],
+    want: dict[int, NDArray[np.float64]],
+    fold: NDArray[np.float64],
+) -> None:
+    """IK of leg ``i`` once its parent's world transform is known: fills ``want``."""
+    model = geo.legs[i]
+    bones = model.leg.bones
+    top = Pw[:, parent] + scale0[parent, 0] * np.einsum(
+        "fij,j->fi", Rw[:, parent], rig.rest_translation[bones[0]]
+    )
+    rel = Rw[:, parent] @ R0[parent].T  # the parent's turn since rest
+    v = np.einsum("fji,fj->fi", rel, target - top)
+    f, swing, ok = solve_leg(model, v)
+    if not np.all(ok):
+        bad = int(np.argmin(ok))
+        far = bool(np.linalg.norm(v[bad]) > np.linalg.norm(model.reach(np.array([1.0]))))
+        raise LegReachError(i, bad, far)
+    fold[:, i] = f
+    phi = np.cumsum(f[:, None] * model.bend - model.rest_bend, axis=-1)
+    from quadwalk.body.transforms import rot_y
+
+    turn = rel @ swing
+    for k, b in enumerate(bones[:-1]):
+        want[b] = turn @ rot_y(phi[:, k]) @ R0[b]
+    want[bones[-1]] = rot_z(foot_yaw) @ R0[bones[-1]]
+
+
+class LegReachError(Exception):
+    """A foot target out of its leg's reach (internal: :func:`drive` words the refusal)."""
+
+    def __init__(self, leg: int, frame: int, far: bool) -> None:
+        super().__init__(leg, frame, far)
+        self.leg, self.frame, self.far = leg, frame, far

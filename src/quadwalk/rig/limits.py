@@ -1,0 +1,76 @@
+"""A rig's own speed and turning limits: what its legs reach, found by bisection.
+
+The gait's Froude limits come with the plan (speeds scale with the square
+root of the rig's hip height); these are the limits of the rig's legs, the
+same legs, folds and footholds :func:`quadwalk.rig.drive.drive` uses, on a
+straight line and on steady circles.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from quadwalk.animate import plan_walk
+from quadwalk.budget import UNLIMITED
+from quadwalk.errors import InputError
+from quadwalk.gait.patterns import get_gait
+from quadwalk.path.segments import Path
+from quadwalk.rig.chains import Chains
+from quadwalk.rig.skeleton import Rig
+from quadwalk.walkspec import walk_spec
+
+
+def _reachable(rig: Rig, chains: Chains, path: Path, gait: Any, speed: float) -> bool:
+    from quadwalk.rig.drive import LegReachError, measure, pose
+
+    geo = measure(rig, chains)
+    try:
+        spec = walk_spec(
+            path,
+            speed=speed,
+            gait=gait,
+            fps=30.0,
+            size=geo.proportions.size,
+            start_stop=False,
+            budget=UNLIMITED,
+            refuse_too_fast=False,
+        )
+        pose(rig, chains, geo, plan_walk(path, spec, None, proportions=geo.proportions))
+    except (LegReachError, InputError):
+        return False
+    return True
+
+
+def max_speed(rig: Rig, chains: Chains, gait: Any) -> float:
+    """Fastest steady speed of ``gait`` on a straight line for this rig, m/s."""
+    from quadwalk.animate import _line_path
+    from quadwalk.rig.drive import measure
+
+    g = get_gait(gait) if isinstance(gait, str) else gait
+    h = measure(rig, chains).proportions.hip_height
+    line = _line_path(12.0 * h)
+    lo, hi = 0.05 * np.sqrt(h), 12.0 * np.sqrt(h)
+    if not _reachable(rig, chains, line, g, lo):
+        return 0.0
+    for _ in range(14):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _reachable(rig, chains, line, g, mid) else (lo, mid)
+    return float(lo)
+
+
+def min_turning_radius(rig: Rig, chains: Chains, gait: Any, speed: float) -> float:
+    """Tightest steady circle this rig can walk in ``gait`` at ``speed``, metres."""
+    from quadwalk.animate import _circle_path
+    from quadwalk.rig.drive import measure
+
+    g = get_gait(gait) if isinstance(gait, str) else gait
+    h = measure(rig, chains).proportions.hip_height
+    lo, hi = 0.05 * h, 50.0 * h
+    if not _reachable(rig, chains, _circle_path(hi), g, speed):
+        return float("inf")
+    for _ in range(14):
+        mid = np.sqrt(lo * hi)
+        lo, hi = (lo, mid) if _reachable(rig, chains, _circle_path(mid), g, speed) else (mid, hi)
+    return float(hi)

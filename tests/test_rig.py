@@ -1,0 +1,228 @@
+"""Driving users' rigs (issue 11): chains by name and by shape, planted feet in the written
+file, the body on the path, the file otherwise untouched, the one-line refusals."""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+import pygltflib
+import pytest
+from rig_fixtures import build_rig, cat_bones, horse_bones
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+import quadwalk
+from quadwalk.errors import InputError
+from quadwalk.rig import drive, find_chains, read_rig, write_gltf_clip
+from quadwalk.rig.chains import split_name
+from quadwalk.walkspec import ReachError
+
+ROOT = Path(__file__).resolve().parents[1]
+FIG2 = ROOT / "examples" / "fig2.json"
+SPEED = {"cat": 0.45, "horse": 0.5}
+
+
+@pytest.fixture(scope="module")
+def rigs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("rigs")
+    return {
+        "cat": build_rig(d / "cat.glb", cat_bones(), "+z"),
+        "horse": build_rig(d / "horse.glb", horse_bones(), "-z"),
+    }
+
+
+@pytest.fixture(scope="module")
+def driven(rigs: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> dict:
+    out = {}
+    graph = quadwalk.load_path_graph(FIG2)
+    d = tmp_path_factory.mktemp("out")
+    for name, src in rigs.items():
+        rig = read_rig(src)
+        chains = find_chains(rig)
+        motion = drive(rig, chains, graph, speed=SPEED[name], gait="walk", fps=30)
+        dst = d / f"{name}_walk.glb"
+        write_gltf_clip(src, motion, dst)
+        out[name] = (src, dst, rig, chains, motion)
+    return out
+
+
+def _glb_json(file: Path) -> tuple[dict, bytes]:
+    data = file.read_bytes()
+    n = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20 : 20 + n])
+    off = 20 + n
+    m = struct.unpack_from("<I", data, off)[0]
+    return doc, data[off + 8 : off + 8 + m]
+
+
+def _accessor(doc: dict, blob: bytes, i: int) -> np.ndarray:
+    a = doc["accessors"][i]
+    v = doc["bufferViews"][a["bufferView"]]
+    width = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}[a["type"]]
+    start = v.get("byteOffset", 0) + a.get("byteOffset", 0)
+    arr = np.frombuffer(blob, np.float32, a["count"] * width, start)
+    return arr.reshape(a["count"], width) if width > 1 else arr
+
+
+def file_fk(file: Path, clip: str = "quadwalk") -> tuple[list[str], np.ndarray]:
+    """Node names and world positions (F, N, 3) of every node at every key of ``clip``,
+    from the file alone (glTF frame)."""
+    doc, blob = _glb_json(file)
+    nodes = doc["nodes"]
+    anim = next(a for a in doc["animations"] if a["name"] == clip)
+    time = _accessor(doc, blob, anim["samplers"][0]["input"])
+    F, N = len(time), len(nodes)
+    T = np.array([n.get("translation", [0, 0, 0]) for n in nodes], float)[None].repeat(F, 0)
+    Q = np.array([n.get("rotation", [0, 0, 0, 1]) for n in nodes], float)[None].repeat(F, 0)
+    for ch in anim["channels"]:
+        out = _accessor(doc, blob, anim["samplers"][ch["sampler"]]["output"])
+        (T if ch["target"]["path"] == "translation" else Q)[:, ch["target"]["node"]] = out
+    parent = {c: i for i, n in enumerate(nodes) for c in n.get("children", [])}
+    R = Rotation.from_quat(Q.reshape(-1, 4)).as_matrix().reshape(F, N, 3, 3)
+    WR = np.zeros((F, N, 3, 3))
+    WP = np.zeros((F, N, 3))
+    done: set[int] = set()
+
+    def visit(i: int) -> None:
+        if i in done:
+            return
+        p = parent.get(i)
+        if p is None:
+            WR[:, i], WP[:, i] = R[:, i], T[:, i]
+        else:
+            visit(p)
+            WR[:, i] = WR[:, p] @ R[:, i]
+            WP[:, i] = WP[:, p] + np.einsum("fij,fj->fi", WR[:, p], T[:, i])
+        done.add(i)
+
+    for i in range(N):
+        visit(i)
+    return [n.get("name", "") for n in nodes], WP
+
+
+def stance_slide(pos: np.ndarray, contact: np.ndarray) -> float:
+    """Largest distance of a stance foot from where its stance began, metres."""
+    worst = 0.0
+    for leg in range(contact.shape[1]):
+        c = contact[:, leg]
+        start = None
+        for f in range(len(c)):
+            if c[f] and start is None:
+                start = f
+            elif not c[f]:
+                start = None
+            if start is not None:
+                worst = max(worst, float(np.linalg.norm(pos[f, leg] - pos[start, leg])))
+    return worst
+
+
+def test_names_split_in_every_convention() -> None:
+    assert split_name("thigh.L") == ("L", "thigh")
+    assert split_name("DEF-thigh.L.001") == ("L", "thigh")
+    assert split_name("front_foot.R") == ("R", "front_foot")
+    assert split_name("L_front_paw") == ("L", "front_paw")
+    assert split_name("upperarm_r") == ("R", "upperarm")
+    assert split_name("mixamorig:LeftUpLeg") == ("L", "upleg")
+    assert split_name("spine.003") == (None, "spine")
+
+
+def test_chains_by_name_and_by_shape(driven: dict) -> None:
+    _, _, rig, chains, _ = driven["cat"]
+    named = chains.named(rig)
+    assert named["LH"] == ["L_thigh", "L_shin", "L_metatarsus", "L_hind_paw"]
+    assert named["RF"][0] == "R_scapula" and named["RF"][-1] == "R_front_paw"
+    assert named["spine"] == ["pelvis", "spine1", "spine2", "chest"]
+    assert named["neck"] == ["neck1", "neck2", "head"]
+    assert named["tail"] == ["tail1", "tail2", "tail3"]
+    # The horse's bones are called Bone, Bone.001, ...: its legs come from its shape,
+    # left and right from the side of the spine once it faces +x (it faced -Z in the file).
+    _, _, rig, chains, _ = driven["horse"]
+    pos = rig.rest_positions
+    mid = pos[[leg.foot for leg in chains.legs]].mean(axis=0)
+    for leg in chains.legs:
+        foot = pos[leg.foot] - mid
+        assert foot[2] < 0.05
+        assert (foot[1] > 0) == (leg.name[0] == "L"), leg
+        assert (foot[0] > 0) == (leg.name[1] == "F"), leg
+    assert len(chains.legs[0].bones) == 5 and len(chains.legs[2].bones) == 4
+    assert len(chains.neck) == 3 and len(chains.tail) == 2
+
+
+@pytest.mark.parametrize("name", ["cat", "horse"])
+def test_stance_feet_planted_in_the_written_file(driven: dict, name: str) -> None:
+    src, dst, rig, chains, motion = driven[name]
+    names, P = file_fk(dst)
+    feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
+    slide = stance_slide(P[:, feet], motion.contact)
+    assert slide <= 1e-3, f"{name}: stance foot slides {slide * 1000:.2f} mm"
+    # The file's feet are where the plan put them (file frame), not merely still.
+    err = np.abs(P[:, feet] - motion.foot_target).max()
+    assert err < 1e-3
+    assert motion.contact.mean() > 0.6  # a walk: feet down most of the time
+
+
+@pytest.mark.parametrize("name", ["cat", "horse"])
+def test_body_follows_the_path(driven: dict, name: str) -> None:
+    src, dst, rig, chains, motion = driven[name]
+    names, P = file_fk(dst)
+    spine = [names.index(rig.names[b]) for b in chains.spine]
+    ground = (P[:, spine] @ rig.frame.T)[..., :2]  # quadwalk world, z up
+    path = motion.plan.path
+    pts = path.evaluate(np.arange(0.0, path.total_length, 0.005)).position
+    off, _ = cKDTree(pts).query(ground.reshape(-1, 2))
+    assert off.max() < 0.05, f"{name}: spine {off.max():.3f} m off the path"
+    centre = ground.mean(axis=1)
+    # And it goes round: the body covers the whole figure.
+    assert np.ptp(centre[:, 0]) > 5.0
+
+
+def test_file_untouched_but_for_one_clip(driven: dict) -> None:
+    src, dst, *_ = driven["cat"]
+    a, blob_a = _glb_json(src)
+    b, blob_b = _glb_json(dst)
+    for key in set(a) | set(b):
+        if key in ("animations", "accessors", "bufferViews", "buffers"):
+            continue
+        assert a.get(key) == b.get(key), key
+    assert b["accessors"][: len(a["accessors"])] == a["accessors"]
+    assert b["bufferViews"][: len(a["bufferViews"])] == a["bufferViews"]
+    for v in a["bufferViews"]:
+        s, n = v.get("byteOffset", 0), v["byteLength"]
+        assert blob_a[s : s + n] == blob_b[s : s + n]
+    assert [x["name"] for x in b["animations"]] == ["quadwalk"]
+    # pygltflib reads it back.
+    doc = pygltflib.GLTF2().load(str(dst))
+    assert len(doc.animations) == 1 and doc.skins[0].joints == a["skins"][0]["joints"]
+
+
+def test_missing_leg_is_one_line(tmp_path: Path) -> None:
+    hind = ("L_thigh", "L_shin", "L_metatarsus", "L_hind_paw")
+    bones = [b for b in cat_bones() if b[0] not in hind]
+    src = build_rig(tmp_path / "three_legs.glb", bones)
+    with pytest.raises(InputError) as e:
+        find_chains(read_rig(src))
+    msg = str(e.value)
+    assert "\n" not in msg
+    assert "cannot find the left hind leg (LH); bones seen: pelvis, spine1" in msg
+
+
+def test_rig_map_overrides(driven: dict) -> None:
+    _, _, rig, chains, _ = driven["cat"]
+    m = {"neck": ["neck1", "neck2"], "tail": ["tail1"]}
+    got = find_chains(rig, m)
+    assert got.named(rig)["neck"] == ["neck1", "neck2"]
+    assert got.named(rig)["tail"] == ["tail1"]
+    assert got.legs == chains.legs
+    with pytest.raises(InputError, match="no bone 'nope'"):
+        find_chains(rig, {"LF": ["nope"]})
+
+
+def test_too_fast_refused_with_the_rigs_limit(driven: dict) -> None:
+    _, _, rig, chains, _ = driven["cat"]
+    graph = quadwalk.load_path_graph(FIG2)
+    with pytest.raises(ReachError, match=r"its fastest walk is 0\.\d+ m/s") as e:
+        drive(rig, chains, graph, speed=1.0, gait="walk", fps=30)
+    assert "\n" not in str(e.value)
