@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 import pygltflib
 import pytest
-from rig_fixtures import build_rig, cat_bones, horse_bones
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
@@ -19,6 +18,7 @@ from quadwalk.errors import InputError
 from quadwalk.rig import drive, find_chains, read_rig, write_gltf_clip
 from quadwalk.rig.chains import split_name
 from quadwalk.walkspec import ReachError
+from rig_fixtures import build_rig, cat_bones, horse_bones
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG2 = ROOT / "examples" / "fig2.json"
@@ -153,7 +153,7 @@ def test_chains_by_name_and_by_shape(driven: dict) -> None:
 
 @pytest.mark.parametrize("name", ["cat", "horse"])
 def test_stance_feet_planted_in_the_written_file(driven: dict, name: str) -> None:
-    src, dst, rig, chains, motion = driven[name]
+    _src, dst, rig, chains, motion = driven[name]
     names, P = file_fk(dst)
     feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
     slide = stance_slide(P[:, feet], motion.contact)
@@ -166,7 +166,7 @@ def test_stance_feet_planted_in_the_written_file(driven: dict, name: str) -> Non
 
 @pytest.mark.parametrize("name", ["cat", "horse"])
 def test_body_follows_the_path(driven: dict, name: str) -> None:
-    src, dst, rig, chains, motion = driven[name]
+    _src, dst, rig, chains, motion = driven[name]
     names, P = file_fk(dst)
     spine = [names.index(rig.names[b]) for b in chains.spine]
     ground = (P[:, spine] @ rig.frame.T)[..., :2]  # quadwalk world, z up
