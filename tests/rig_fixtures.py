@@ -79,6 +79,48 @@ def horse_bones() -> list[Bone]:
     return [(order[n], None if p is None else order[p], h) for n, p, h in b]
 
 
+def rigify_bones() -> list[Bone]:
+    """Bone heads and names of Rigify's basic quadruped meta-rig (``thigh.L``,
+    ``front_toe.R``, ``spine.004``, ...), from the metarig script in the bpy wheel."""
+    # Blender (x, y, z) there -> quadwalk (-y, x, z): the meta-rig faces -Y.
+    return [
+        ("spine.004", None, (-0.4418, 0.0, 0.7954)),
+        ("spine.003", "spine.004", (-0.4418, 0.0, 0.7954)),
+        ("spine.005", "spine.004", (-0.3546, 0.0, 0.8059)),
+        ("spine.002", "spine.003", (-0.5547, 0.0, 0.7568)),
+        ("spine.006", "spine.005", (-0.1803, 0.0, 0.7782)),
+        ("pelvis.L", "spine.005", (-0.3757, 0.0, 0.6043)),
+        ("pelvis.R", "spine.005", (-0.3757, -0.0, 0.6043)),
+        ("thigh.L", "spine.005", (-0.3419, 0.1249, 0.7379)),
+        ("thigh.R", "spine.005", (-0.3419, -0.1249, 0.7379)),
+        ("spine.001", "spine.002", (-0.7755, 0.0, 0.7418)),
+        ("spine.007", "spine.006", (-0.0319, 0.0, 0.7731)),
+        ("shin.L", "thigh.L", (-0.2712, 0.1249, 0.4731)),
+        ("shin.R", "thigh.R", (-0.2712, -0.1249, 0.4731)),
+        ("spine", "spine.001", (-0.9624, 0.0, 0.7412)),
+        ("spine.008", "spine.007", (0.098, 0.0, 0.7945)),
+        ("foot.L", "shin.L", (-0.4766, 0.1114, 0.2473)),
+        ("foot.R", "shin.R", (-0.4766, -0.1114, 0.2473)),
+        ("spine.009", "spine.008", (0.3618, 0.0, 0.8375)),
+        ("shoulder.L", "spine.008", (0.2578, 0.0596, 0.8876)),
+        ("shoulder.R", "spine.008", (0.2578, -0.0596, 0.8876)),
+        ("breast.L", "spine.008", (0.1694, 0.034, 0.6676)),
+        ("breast.R", "spine.008", (0.1694, -0.034, 0.6676)),
+        ("toe.L", "foot.L", (-0.4138, 0.1088, 0.0411)),
+        ("toe.R", "foot.R", (-0.4138, -0.1088, 0.0411)),
+        ("spine.010", "spine.009", (0.4253, 0.0, 0.8585)),
+        ("front_thigh.L", "shoulder.L", (0.3161, 0.1249, 0.6902)),
+        ("front_thigh.R", "shoulder.R", (0.3161, -0.1249, 0.6902)),
+        ("spine.011", "spine.010", (0.4888, 0.0, 0.8796)),
+        ("front_shin.L", "front_thigh.L", (0.2245, 0.1249, 0.4418)),
+        ("front_shin.R", "front_thigh.R", (0.2245, -0.1249, 0.4418)),
+        ("front_foot.L", "front_shin.L", (0.2147, 0.1114, 0.1698)),
+        ("front_foot.R", "front_shin.R", (0.2147, -0.1114, 0.1698)),
+        ("front_toe.L", "front_foot.L", (0.2462, 0.1088, 0.0411)),
+        ("front_toe.R", "front_foot.R", (0.2462, -0.1088, 0.0411)),
+    ]
+
+
 def _to_gltf(facing: str) -> np.ndarray:
     """Rotation taking quadwalk's frame (x forward, y left, z up) to glTF's (Y up)."""
     fwd = {"+z": (0, 0, 1), "-z": (0, 0, -1), "+x": (1, 0, 0)}[facing]

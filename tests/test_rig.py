@@ -15,10 +15,18 @@ from scipy.spatial.transform import Rotation
 
 import quadwalk
 from quadwalk.errors import InputError
-from quadwalk.rig import drive, find_chains, read_rig, write_gltf_clip
+from quadwalk.rig import (
+    blender_pose,
+    drive,
+    find_chains,
+    read_rig,
+    rig_from_rest_matrices,
+    write_gltf_clip,
+)
 from quadwalk.rig.chains import split_name
+from quadwalk.rig.skeleton import frame_rotation
 from quadwalk.walkspec import ReachError
-from rig_fixtures import build_rig, cat_bones, horse_bones
+from rig_fixtures import build_rig, cat_bones, horse_bones, rigify_bones
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG2 = ROOT / "examples" / "fig2.json"
@@ -226,3 +234,52 @@ def test_too_fast_refused_with_the_rigs_limit(driven: dict) -> None:
     with pytest.raises(ReachError, match=r"its fastest walk is 0\.\d+ m/s") as e:
         drive(rig, chains, graph, speed=1.0, gait="walk", fps=30)
     assert "\n" not in str(e.value)
+
+
+def test_rigify_metarig_names(tmp_path: Path) -> None:
+    src = build_rig(tmp_path / "rigify.glb", rigify_bones(), "+x")
+    rig = read_rig(src)
+    chains = find_chains(rig)
+    named = chains.named(rig)
+    assert named["LF"] == ["shoulder.L", "front_thigh.L", "front_shin.L", "front_foot.L",
+                           "front_toe.L"]  # fmt: skip
+    assert named["RH"] == ["thigh.R", "shin.R", "foot.R", "toe.R"]
+    assert named["spine"] == ["spine.005", "spine.006", "spine.007", "spine.008"]
+    assert named["neck"] == ["spine.009", "spine.010", "spine.011"]
+    assert named["tail"] == ["spine.003", "spine.002", "spine.001", "spine"]
+    motion = drive(rig, chains, quadwalk.load_path_graph(FIG2), speed=0.6, gait="walk", fps=30)
+    dst = tmp_path / "rigify_walk.glb"
+    write_gltf_clip(src, motion, dst)
+    names, P = file_fk(dst)
+    feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
+    assert stance_slide(P[:, feet], motion.contact) <= 1e-3
+
+
+def test_blender_rest_matrices_and_pose(driven: dict) -> None:
+    """What the add-on does: a rig from armature-space rest matrices (Z up, facing -Y),
+    pose bones keyed relative to rest; Blender's pose-bone FK puts the feet on target."""
+    _, _, rig, _, _ = driven["cat"]
+    Rb = frame_rotation("z", "-y")  # Blender armature -> quadwalk
+    A = np.eye(4)
+    A[:3, :3] = Rb.T
+    M = A @ rig.rest_world  # bone.matrix_local of every bone
+    for forward in ("-y", None):
+        brig = rig_from_rest_matrices(rig.names, rig.parents, M, up="z", forward=forward)
+        assert np.abs(brig.rest_positions - rig.rest_positions).max() < 1e-9
+    chains = find_chains(brig)
+    motion = drive(brig, chains, quadwalk.load_path_graph(FIG2), speed=0.45, gait="walk",
+                   fps=15)  # fmt: skip
+    quat, loc = blender_pose(motion)
+    assert quat.shape == (len(motion.time), len(brig), 4) and loc.shape == (len(motion.time), 3)
+    # Blender's pose FK: pose(b) = pose(parent) @ rest(parent)^-1 @ rest(b) @ T(loc) R(quat).
+    basis = np.tile(np.eye(4), (*quat.shape[:2], 1, 1))
+    basis[..., :3, :3] = Rotation.from_quat(quat[..., [1, 2, 3, 0]].reshape(-1, 4)).as_matrix(
+    ).reshape(*quat.shape[:2], 3, 3)  # fmt: skip
+    root = int(np.flatnonzero(brig.parents < 0)[0])
+    basis[:, root, :3, 3] = loc
+    pose = np.empty_like(basis)
+    for b, p in enumerate(brig.parents):
+        rel = M[b] if p < 0 else np.linalg.inv(M[p]) @ M[b]
+        pose[:, b] = (rel if p < 0 else pose[:, p] @ rel) @ basis[:, b]
+    feet = pose[:, [leg.foot for leg in chains.legs]][..., :3, 3] @ Rb.T
+    assert np.abs(feet - motion.foot_world).max() < 1e-6

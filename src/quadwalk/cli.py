@@ -178,6 +178,12 @@ WALK_FLAGS = {"speed": "--speed", "fps": "--fps", "laps": "--laps", "size": "--s
 def cmd_walk(args: argparse.Namespace) -> int:
     from quadwalk.walkspec import walk_spec
 
+    if getattr(args, "rig", None) is not None:  # issue 11: drive the user's rig
+        from quadwalk.rig.cli import walk_rig
+
+        return walk_rig(args, cli_budget(args), WALK_FLAGS | {"path": str(args.file)})
+    if getattr(args, "rig_map", None) is not None:
+        raise InputError("--rig-map needs --rig RIG.glb")
     out = check_output_file(args.output, ".npz")
     if out.suffix.lower() != ".npz":
         raise InputError(f"{out}: the animation is written as .npz, got {out.suffix!r}")
@@ -434,6 +440,19 @@ def build_parser() -> argparse.ArgumentParser:
         action=argparse.BooleanOptionalAction,
         default=None,
         help="start standing and stop at the end (default: on open paths)",
+    )
+    w.add_argument(
+        "--rig",
+        type=FilePath,
+        metavar="RIG.glb",
+        help="drive this skinned glTF quadruped instead of the default dog; -o OUT.glb "
+        "(.gltf, .npz, .bvh) writes it back with one new clip (docs/rigs.md)",
+    )
+    w.add_argument(
+        "--rig-map",
+        type=FilePath,
+        metavar="MAP.json",
+        help="name the rig's chains by hand: {\"LF\": [bones...], \"spine\": [...], ...}",
     )
     w.set_defaults(func=cmd_walk)
 

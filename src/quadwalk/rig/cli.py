@@ -1,0 +1,76 @@
+"""``quadwalk walk FILE --rig RIG.glb [--rig-map MAP.json] -o OUT.glb|.gltf|.npz|.bvh``.
+
+Everything is checked — the output name, the rig, its chains, the path, the
+walk for this rig's legs — before anything is written, and the output is
+written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from quadwalk.errors import InputError
+from quadwalk.util import check_output_file
+
+KINDS = (".glb", ".gltf", ".npz", ".bvh")
+
+
+def walk_rig(args: argparse.Namespace, budget: object, names: dict[str, str]) -> int:
+    """Drive ``args.rig`` along ``args.file``; see the module docstring."""
+    from quadwalk.cli import read_path_file
+    from quadwalk.rig.chains import find_chains, load_rig_map
+    from quadwalk.rig.drive import drive
+    from quadwalk.rig.gltf import read_rig
+
+    out = check_output_file(args.output, " or ".join(KINDS))
+    kind = out.suffix.lower()
+    if kind not in KINDS:
+        raise InputError(f"{out}: unknown output type {out.suffix!r} (use {', '.join(KINDS)})")
+    if args.size != 1.0:
+        raise InputError("--size applies to the default dog; a --rig walks at its own size")
+    if args.ease_arcs:
+        raise InputError("--ease-arcs is not available with --rig yet")
+    rig_kind = args.rig.suffix.lower()
+    if kind in (".glb", ".gltf") and kind != rig_kind:
+        raise InputError(f"{out}: a {rig_kind} rig is written back as {rig_kind}")
+    graph, _ = read_path_file(args.file)
+    rig = read_rig(args.rig)
+    rig_map = None
+    if args.rig_map is not None:
+        rig_map = load_rig_map(args.rig_map)
+    chains = find_chains(rig, rig_map, where=str(args.rig_map))
+    motion = drive(
+        rig,
+        chains,
+        graph,
+        speed=args.speed,
+        gait=args.gait,
+        fps=args.fps,
+        laps=args.laps,
+        start_stop=args.start_stop,
+        budget=budget,  # type: ignore[arg-type]
+        names=names,
+    )
+    if kind in (".glb", ".gltf"):
+        from quadwalk.rig.gltf import write_gltf_clip
+
+        write_gltf_clip(args.rig, motion, out)
+    else:
+        from quadwalk.rig.convert import motion_to_animation
+
+        anim = motion_to_animation(motion)
+        if kind == ".npz":
+            from quadwalk.animation import save_animation
+
+            save_animation(anim, out)
+        else:
+            from quadwalk.export.bvh import export_bvh
+
+            export_bvh(anim, out)
+    F = len(motion.time)
+    print(
+        f"wrote {out}: {rig.source} ({len(rig)} bones, hip height "
+        f"{motion.geometry.proportions.hip_height:.3g} m), {F} frames at {args.fps:g} fps, "
+        f"{motion.time[-1]:.2f} s"
+    )
+    return 0
