@@ -452,7 +452,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--rig-map",
         type=FilePath,
         metavar="MAP.json",
-        help="name the rig's chains by hand: {\"LF\": [bones...], \"spine\": [...], ...}",
+        help='name the rig\'s chains by hand: {"LF": [bones...], "spine": [...], ...}',
     )
     w.set_defaults(func=cmd_walk)
 
