@@ -181,7 +181,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if getattr(args, "rig", None) is not None:  # issue 11: drive the user's rig
         from quadwalk.rig.cli import walk_rig
 
-        return walk_rig(args, cli_budget(args), WALK_FLAGS | {"path": str(args.file)})
+        graph, _ = read_path_file(args.file)
+        return walk_rig(args, graph, cli_budget(args), WALK_FLAGS | {"path": str(args.file)})
     if getattr(args, "rig_map", None) is not None:
         raise InputError("--rig-map needs --rig RIG.glb")
     out = check_output_file(args.output, ".npz")

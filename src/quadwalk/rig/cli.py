@@ -9,15 +9,18 @@ from __future__ import annotations
 
 import argparse
 
+from quadwalk.budget import Budget
 from quadwalk.errors import InputError
+from quadwalk.path.graph import PathGraph
 from quadwalk.util import check_output_file
 
 KINDS = (".glb", ".gltf", ".npz", ".bvh")
 
 
-def walk_rig(args: argparse.Namespace, budget: object, names: dict[str, str]) -> int:
-    """Drive ``args.rig`` along ``args.file``; see the module docstring."""
-    from quadwalk.cli import read_path_file
+def walk_rig(
+    args: argparse.Namespace, graph: PathGraph, budget: Budget, names: dict[str, str]
+) -> int:
+    """Drive ``args.rig`` along ``graph`` (read from ``args.file``); see the module docstring."""
     from quadwalk.rig.chains import find_chains, load_rig_map
     from quadwalk.rig.drive import drive
     from quadwalk.rig.gltf import read_rig
@@ -33,7 +36,6 @@ def walk_rig(args: argparse.Namespace, budget: object, names: dict[str, str]) ->
     rig_kind = args.rig.suffix.lower()
     if kind in (".glb", ".gltf") and kind != rig_kind:
         raise InputError(f"{out}: a {rig_kind} rig is written back as {rig_kind}")
-    graph, _ = read_path_file(args.file)
     rig = read_rig(args.rig)
     rig_map = None
     if args.rig_map is not None:
@@ -48,7 +50,7 @@ def walk_rig(args: argparse.Namespace, budget: object, names: dict[str, str]) ->
         fps=args.fps,
         laps=args.laps,
         start_stop=args.start_stop,
-        budget=budget,  # type: ignore[arg-type]
+        budget=budget,
         names=names,
     )
     if kind in (".glb", ".gltf"):

@@ -327,32 +327,50 @@ def drive(
 def _refuse(
     rig: Rig, chains: Chains, geo: RigGeometry, plan: Plan, leg: int, frame: int, far: bool
 ) -> None:
-    tl = plan.timeline
-    V = float(tl.speed[frame])
-    seg = int(plan.segment[frame])
-    label = plan.path.labels[seg]
-    k = float(plan.curvature[frame])
-    how = "stretch beyond" if far else "fold beyond"
-    where = f"on {label}" + (f" (radius {1 / abs(k):.3g} m)" if abs(k) > 1e-9 else "")
-    g = plan.gait_at(frame)
-    raise ReachError(
-        f"{rig.source}: at {V:.3g} m/s {where} the {LEG_NAMES[LEGS[leg]]} leg would {how} "
-        f"its reach ({geo.legs[leg].length:.3g} m of leg, hip height "
-        f"{geo.proportions.hip_height:.3g} m): too fast or too tight a turn for this rig's "
-        f"{g.name}; {rig_limits_text(rig, chains, g, V)}"
-    )
-
-
-def rig_limits_text(rig: Rig, chains: Chains, gait: Any, speed: float) -> str:
-    """The rig's fastest straight ``gait`` and tightest turn at ``speed``, as text."""
+    """Word a leg's failure to reach as the rig's own speed or turning limit."""
     from quadwalk.rig.limits import max_speed, min_turning_radius
 
-    v = max_speed(rig, chains, gait)
-    text = f"its fastest {gait.name} is {v:.3g} m/s"
-    if speed <= v:
-        r = min_turning_radius(rig, chains, gait, speed)
-        text += f", its tightest turn at {speed:.3g} m/s is a radius of {r:.3g} m"
-    return text
+    tl = plan.timeline
+    V = float(tl.speed[frame])
+    g = plan.gait_at(frame)
+    prop = geo.proportions
+    what = (
+        f"{rig.source} (hip height {prop.hip_height:.3g} m, legs {prop.fore_length:.3g} and "
+        f"{prop.hind_length:.3g} m)"
+    )
+    v_max = max_speed(rig, chains, g)
+    label = plan.path.labels[int(plan.segment[frame])]
+    if V > 0.98 * v_max:
+        raise ReachError(
+            f"speed {V:.3g} m/s on {label} is too fast for a {g.name} of {what}; "
+            f"its fastest {g.name} is {v_max:.3g} m/s"
+        )
+    # The tightest arc within a second either side: the body is long, the turn
+    # reaches the legs before and after the arc itself.
+    near = slice(max(0, frame - int(tl.fps)), frame + int(tl.fps) + 1)
+    k = np.abs(plan.curvature[near])
+    if np.any(k > 1e-9):
+        i = int(np.argmax(k))
+        label = plan.path.labels[int(plan.segment[near][i])]
+        r_min = min_turning_radius(rig, chains, g, V)
+        if 1 / k[i] < r_min:
+            raise ReachError(
+                f"radius {1 / k[i]:.3g} m on {label} is below the minimum turning radius "
+                f"{r_min:.3g} m of {what} at {V:.3g} m/s ({g.name})"
+            )
+        # A steady circle of this radius is fine: the change of curve is not.
+        raise ReachError(
+            f"at {V:.3g} m/s near {label} (radius {1 / k[i]:.3g} m) the "
+            f"{LEG_NAMES[LEGS[leg]]} leg of {what} would {'stretch' if far else 'fold'} "
+            f"beyond its reach where the path changes curve; slow down there (its fastest "
+            f"{g.name} is {v_max:.3g} m/s on a line, its tightest steady turn at {V:.3g} m/s "
+            f"a radius of {r_min:.3g} m)"
+        )
+    how = "stretch" if far else "fold"
+    raise ReachError(
+        f"at {V:.3g} m/s on {label} the {LEG_NAMES[LEGS[leg]]} leg of {what} would {how} "
+        f"beyond its reach ({g.name}; its fastest {g.name} is {v_max:.3g} m/s)"
+    )
 
 
 def leg_targets(

@@ -14,12 +14,47 @@ import numpy as np
 
 from quadwalk.animate import plan_walk
 from quadwalk.budget import UNLIMITED
+from quadwalk.constants import G
 from quadwalk.errors import InputError
 from quadwalk.gait.patterns import get_gait
 from quadwalk.path.segments import Path
 from quadwalk.rig.chains import Chains
 from quadwalk.rig.skeleton import Rig
 from quadwalk.walkspec import walk_spec
+
+
+def circle_path(radius: float) -> Path:
+    """A closed path that is one full circle of ``radius`` metres, counter-clockwise."""
+    return Path(
+        labels=("A1",),
+        is_arc=np.array([True]),
+        start=np.array([[radius, 0.0]]),
+        end=np.array([[radius, 0.0]]),
+        heading0=np.array([np.pi / 2]),
+        curvature=np.array([1.0 / radius]),
+        length=np.array([2 * np.pi * radius]),
+        center=np.zeros((1, 2)),
+        radius=np.array([radius]),
+        circle=np.array([0]),
+        closed=True,
+    )
+
+
+def line_path(length: float) -> Path:
+    """An open straight path of ``length`` metres along +x."""
+    return Path(
+        labels=("L2",),
+        is_arc=np.array([False]),
+        start=np.zeros((1, 2)),
+        end=np.array([[length, 0.0]]),
+        heading0=np.zeros(1),
+        curvature=np.zeros(1),
+        length=np.array([length]),
+        center=np.full((1, 2), np.nan),
+        radius=np.array([np.inf]),
+        circle=np.array([-1]),
+        closed=False,
+    )
 
 
 def _reachable(rig: Rig, chains: Chains, path: Path, gait: Any, speed: float) -> bool:
@@ -45,13 +80,13 @@ def _reachable(rig: Rig, chains: Chains, path: Path, gait: Any, speed: float) ->
 
 def max_speed(rig: Rig, chains: Chains, gait: Any) -> float:
     """Fastest steady speed of ``gait`` on a straight line for this rig, m/s."""
-    from quadwalk.animate import _line_path
     from quadwalk.rig.drive import measure
 
     g = get_gait(gait) if isinstance(gait, str) else gait
     h = measure(rig, chains).proportions.hip_height
-    line = _line_path(12.0 * h)
-    lo, hi = 0.05 * np.sqrt(h), 12.0 * np.sqrt(h)
+    line = line_path(12.0 * h)
+    # Froude similarity: the gait's slowest speed scales with the square root of the hip height.
+    lo, hi = float(np.sqrt(max(g.min_froude, 0.0025) * G * h)) * 1.001, 12.0 * np.sqrt(h)
     if not _reachable(rig, chains, line, g, lo):
         return 0.0
     for _ in range(14):
@@ -62,15 +97,14 @@ def max_speed(rig: Rig, chains: Chains, gait: Any) -> float:
 
 def min_turning_radius(rig: Rig, chains: Chains, gait: Any, speed: float) -> float:
     """Tightest steady circle this rig can walk in ``gait`` at ``speed``, metres."""
-    from quadwalk.animate import _circle_path
     from quadwalk.rig.drive import measure
 
     g = get_gait(gait) if isinstance(gait, str) else gait
     h = measure(rig, chains).proportions.hip_height
     lo, hi = 0.05 * h, 50.0 * h
-    if not _reachable(rig, chains, _circle_path(hi), g, speed):
+    if not _reachable(rig, chains, circle_path(hi), g, speed):
         return float("inf")
     for _ in range(14):
         mid = np.sqrt(lo * hi)
-        lo, hi = (lo, mid) if _reachable(rig, chains, _circle_path(mid), g, speed) else (mid, hi)
+        lo, hi = (lo, mid) if _reachable(rig, chains, circle_path(mid), g, speed) else (mid, hi)
     return float(hi)

@@ -1,0 +1,127 @@
+"""``quadwalk walk FILE --rig RIG.glb``: outputs valid for the Khronos validator and three.js,
+.npz and .bvh of the rig's bones, refusals in one line with nothing written."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gltf_tools import ensure_node_modules, run_node
+from quadwalk.animation import load_animation
+from quadwalk.cli import main
+from quadwalk.rig import drive, find_chains, read_rig
+from rig_fixtures import build_rig, cat_bones
+from test_rig import FIG2, file_fk
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: object) -> tuple[int, str, str]:
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.fixture(scope="module")
+def cat(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return build_rig(tmp_path_factory.mktemp("cli") / "cat.glb", cat_bones())
+
+
+@pytest.fixture(scope="module")
+def walked(cat: Path) -> Path:
+    out = cat.with_name("cat_walk.glb")
+    assert main(["walk", str(FIG2), "--rig", str(cat), "-o", str(out), "--speed", "0.45",
+                 "--gait", "walk", "--fps", "20"]) == 0  # fmt: skip
+    return out
+
+
+def test_glb_valid_and_three_js_plays_it(walked: Path, cat: Path) -> None:
+    ensure_node_modules()
+    report = run_node("validate.mjs", str(walked))
+    issues = report["issues"]
+    assert issues["numErrors"] == 0, json.dumps(issues["messages"][:10], indent=1)
+    assert issues["numWarnings"] == 0, json.dumps(issues["messages"][:10], indent=1)
+    assert report["info"]["animationCount"] == 1
+    rig = read_rig(cat)
+    chains = find_chains(rig)
+    motion = drive(rig, chains, __import__("quadwalk").load_path_graph(FIG2), speed=0.45,
+                   gait="walk", fps=20)  # fmt: skip
+    frames = [0, 40, 400, len(motion.time) - 1]
+    out = run_node("load_three.mjs", str(walked), json.dumps([motion.time[f] for f in frames]))
+    (mesh,) = out["skinnedMeshes"]
+    assert sorted(mesh["boneNames"]) == sorted(rig.names)
+    (clip,) = out["animations"]
+    assert clip["name"] == "quadwalk"
+    assert abs(clip["duration"] - motion.time[-1]) < 1e-4
+    for k, leg in enumerate(chains.legs):
+        got = np.array(out["paws"][rig.names[leg.foot]])
+        want = motion.foot_target[frames, k]
+        assert np.abs(got - want).max() < 1e-4, leg.name
+
+
+def test_npz_and_bvh_of_the_rigs_bones(
+    capsys: pytest.CaptureFixture[str], cat: Path, tmp_path: Path
+) -> None:
+    npz, bvh = tmp_path / "cat.npz", tmp_path / "cat.bvh"
+    for out in (npz, bvh):
+        code, text, err = run(capsys, "walk", FIG2, "--rig", cat, "-o", out, "--speed", "0.45",
+                              "--gait", "walk", "--fps", "10")  # fmt: skip
+        assert code == 0, err
+        assert f"wrote {out}" in text
+    anim = load_animation(npz)
+    rig = read_rig(cat)
+    chains = find_chains(rig)
+    assert anim.skeleton.names == rig.names
+    feet = [leg.foot for leg in chains.legs]
+    # The Animation's own forward kinematics puts the rig's feet on their targets.
+    assert np.abs(anim.joint_position[:, feet] - anim.foot_position).max() < 1e-5
+    text = bvh.read_text()
+    assert "ROOT pelvis" in text and "JOINT L_hind_paw" in text
+    assert f"Frames: {anim.n_frames}" in text
+
+
+def test_missing_leg_refused_in_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    hind = ("L_thigh", "L_shin", "L_metatarsus", "L_hind_paw")
+    src = build_rig(tmp_path / "three.glb", [b for b in cat_bones() if b[0] not in hind])
+    out = tmp_path / "out.glb"
+    code, _, err = run(capsys, "walk", FIG2, "--rig", src, "-o", out)
+    assert code == 2
+    line = err.strip()
+    assert "\n" not in line
+    assert f"{src}: cannot find the left hind leg (LH); bones seen: pelvis, spine1," in line
+    assert not out.exists() and list(tmp_path.iterdir()) == [src]
+
+
+def test_too_fast_refused_with_the_rigs_limit(
+    capsys: pytest.CaptureFixture[str], cat: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "fast.glb"
+    code, _, err = run(
+        capsys, "walk", FIG2, "--rig", cat, "-o", out, "--speed", "0.9", "--gait", "walk"
+    )
+    assert code == 2
+    assert "is too fast for a walk of" in err and "its fastest walk is 0." in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_rig_map_by_hand(capsys: pytest.CaptureFixture[str], cat: Path, tmp_path: Path) -> None:
+    m = tmp_path / "map.json"
+    m.write_text(json.dumps({"neck": ["neck1", "neck2"], "tail": []}))
+    out = tmp_path / "mapped.glb"
+    args = ("--rig", cat, "--rig-map", m, "-o", out, "--speed", "0.4", "--gait", "walk")
+    code, _, err = run(capsys, "walk", FIG2, *args, "--fps", "10")
+    assert code == 0, err
+    names, P = file_fk(out)
+    # No tail in the map: the tail rides the pelvis rigidly, its shape never changes.
+    t1, t3 = names.index("tail1"), names.index("tail3")
+    d = np.linalg.norm(P[:, t3] - P[:, t1], axis=1)
+    assert np.ptp(d) < 1e-6
+    m.write_text(json.dumps({"LF": ["L_scapula", "nope"]}))
+    code, _, err = run(capsys, "walk", FIG2, "--rig", cat, "--rig-map", m, "-o", tmp_path / "x.glb")
+    assert code == 2 and f"{m}: LF: no bone 'nope' in {cat}" in err
+    code, _, err = run(capsys, "walk", FIG2, "--rig-map", m, "-o", tmp_path / "x.npz")
+    assert code == 2 and "--rig-map needs --rig" in err
