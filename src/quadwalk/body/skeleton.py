@@ -106,6 +106,14 @@ class Skeleton:
     @cached_property
     def paw_indices(self) -> NDArray[np.intp]:
         """Joint indices of the four paws in :data:`LEGS` order."""
+        missing = [f"{leg}_paw" for leg in LEGS if f"{leg}_paw" not in self.names]
+        if missing:
+            from quadwalk.errors import InputError
+
+            raise InputError(
+                f"no joints {', '.join(missing)}: this is not quadwalk's dog skeleton "
+                "(an animation of a user's rig has no dog metrics)"
+            )
         return np.array([self.index(f"{leg}_paw") for leg in LEGS])
 
     def leg_joint(self, leg: str, bone: str) -> int:

@@ -71,15 +71,12 @@ class Leg:
     bones : tuple of int
         Bone indices from the top (shoulder or hip) to the foot; the IK
         segments run from each bone's head to the next one's, the last bone
-        (the foot or toe) keeps its rest attitude, turned with the body.
-    contact_offset : array, shape (3,)
-        The foot's contact point in the last bone's frame (file units); zero:
-        the last bone's head.
+        (the foot or toe) keeps its rest attitude, turned with the body, and
+        its head is the foot's contact point.
     """
 
     name: str
     bones: tuple[int, ...]
-    contact_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def top(self) -> int:

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from quadwalk.animate import HEAD_AIM, TAIL_LAG, Plan, plan_walk
 from quadwalk.body.skeleton import LABRADOR_HIP_HEIGHT, LEGS, Proportions
 from quadwalk.body.torso import wrap_angle
-from quadwalk.body.transforms import quaternions_from_matrices, rot_x, rot_z
+from quadwalk.body.transforms import quaternions_from_matrices, rot_x, rot_y, rot_z
 from quadwalk.budget import Budget
 from quadwalk.errors import InputError
 from quadwalk.path.graph import PathGraph, build_path
@@ -410,10 +410,16 @@ def pose(
     # Desired world rotations of the axial bones.
     want: dict[int, NDArray[np.float64]] = {}
     axial = list(chains.trunk) + list(chains.spine)
+    # The bounding gaits' spine flex (+: back rounded): each bone pitches in
+    # proportion to how far ahead of (+) or behind (-) the body centre it is.
+    half = 0.5 * float(pos0[chains.legs[0].top, 0] - pos0[chains.legs[2].top, 0])
     for i, b in enumerate(axial):
         nxt = axial[i + 1] if i + 1 < len(axial) else (chains.neck[0] if chains.neck else b)
         x = 0.5 * (pos0[b, 0] + pos0[nxt, 0])
-        want[b] = rot_z(_heading(path, s + x - cx)) @ Rlean @ R0[b]
+        R = rot_z(_heading(path, s + x - cx)) @ Rlean
+        if np.any(plan.flex):
+            R = R @ rot_y(plan.flex * float(np.clip((x - cx) / half, -1.0, 1.0)))
+        want[b] = R @ R0[b]
     chest = chains.spine[-1]
     x_chest = 0.5 * (pos0[chest, 0] + pos0[chains.neck[0] if chains.neck else chest, 0])
     chest_yaw = _heading(path, s + x_chest - cx)
@@ -524,8 +530,6 @@ def _solve_into(
         raise LegReachError(i, bad, far)
     fold[:, i] = f
     phi = np.cumsum(f[:, None] * model.bend - model.rest_bend, axis=-1)
-    from quadwalk.body.transforms import rot_y
-
     turn = rel @ swing
     for k, b in enumerate(bones[:-1]):
         want[b] = turn @ rot_y(phi[:, k]) @ R0[b]
