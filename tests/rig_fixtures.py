@@ -79,48 +79,6 @@ def horse_bones() -> list[Bone]:
     return [(order[n], None if p is None else order[p], h) for n, p, h in b]
 
 
-def rigify_bones() -> list[Bone]:
-    """Bone heads and names of Rigify's basic quadruped meta-rig (``thigh.L``,
-    ``front_toe.R``, ``spine.004``, ...), from the metarig script in the bpy wheel."""
-    # Blender (x, y, z) there -> quadwalk (-y, x, z): the meta-rig faces -Y.
-    return [
-        ("spine.004", None, (-0.4418, 0.0, 0.7954)),
-        ("spine.003", "spine.004", (-0.4418, 0.0, 0.7954)),
-        ("spine.005", "spine.004", (-0.3546, 0.0, 0.8059)),
-        ("spine.002", "spine.003", (-0.5547, 0.0, 0.7568)),
-        ("spine.006", "spine.005", (-0.1803, 0.0, 0.7782)),
-        ("pelvis.L", "spine.005", (-0.3757, 0.0, 0.6043)),
-        ("pelvis.R", "spine.005", (-0.3757, -0.0, 0.6043)),
-        ("thigh.L", "spine.005", (-0.3419, 0.1249, 0.7379)),
-        ("thigh.R", "spine.005", (-0.3419, -0.1249, 0.7379)),
-        ("spine.001", "spine.002", (-0.7755, 0.0, 0.7418)),
-        ("spine.007", "spine.006", (-0.0319, 0.0, 0.7731)),
-        ("shin.L", "thigh.L", (-0.2712, 0.1249, 0.4731)),
-        ("shin.R", "thigh.R", (-0.2712, -0.1249, 0.4731)),
-        ("spine", "spine.001", (-0.9624, 0.0, 0.7412)),
-        ("spine.008", "spine.007", (0.098, 0.0, 0.7945)),
-        ("foot.L", "shin.L", (-0.4766, 0.1114, 0.2473)),
-        ("foot.R", "shin.R", (-0.4766, -0.1114, 0.2473)),
-        ("spine.009", "spine.008", (0.3618, 0.0, 0.8375)),
-        ("shoulder.L", "spine.008", (0.2578, 0.0596, 0.8876)),
-        ("shoulder.R", "spine.008", (0.2578, -0.0596, 0.8876)),
-        ("breast.L", "spine.008", (0.1694, 0.034, 0.6676)),
-        ("breast.R", "spine.008", (0.1694, -0.034, 0.6676)),
-        ("toe.L", "foot.L", (-0.4138, 0.1088, 0.0411)),
-        ("toe.R", "foot.R", (-0.4138, -0.1088, 0.0411)),
-        ("spine.010", "spine.009", (0.4253, 0.0, 0.8585)),
-        ("front_thigh.L", "shoulder.L", (0.3161, 0.1249, 0.6902)),
-        ("front_thigh.R", "shoulder.R", (0.3161, -0.1249, 0.6902)),
-        ("spine.011", "spine.010", (0.4888, 0.0, 0.8796)),
-        ("front_shin.L", "front_thigh.L", (0.2245, 0.1249, 0.4418)),
-        ("front_shin.R", "front_thigh.R", (0.2245, -0.1249, 0.4418)),
-        ("front_foot.L", "front_shin.L", (0.2147, 0.1114, 0.1698)),
-        ("front_foot.R", "front_shin.R", (0.2147, -0.1114, 0.1698)),
-        ("front_toe.L", "front_foot.L", (0.2462, 0.1088, 0.0411)),
-        ("front_toe.R", "front_foot.R", (0.2462, -0.1088, 0.0411)),
-    ]
-
-
 def _to_gltf(facing: str) -> np.ndarray:
     """Rotation taking quadwalk's frame (x forward, y left, z up) to glTF's (Y up)."""
     fwd = {"+z": (0, 0, 1), "-z": (0, 0, -1), "+x": (1, 0, 0)}[facing]
@@ -153,10 +111,11 @@ def build_rig(file: Path, bones: list[Bone], facing: str = "+z") -> Path:
             kids[p].append(i)
     R = []
     for i in range(len(bones)):
-        if kids[i]:
-            d = head[kids[i]].mean(axis=0) - head[i]
-        else:
+        d = head[kids[i]].mean(axis=0) - head[i] if kids[i] else np.zeros(3)
+        if np.linalg.norm(d) < 1e-6 and parent[i] >= 0:
             d = head[i] - head[parent[i]]
+        if np.linalg.norm(d) < 1e-6:
+            d = np.array([0.0, 1.0, 0.0])
         R.append(_aim(d))
     R = np.array(R)
     arm_t = np.array([0.3, 0.0, -0.2])  # the Armature node's offset (root space != world)
@@ -188,11 +147,8 @@ def build_rig(file: Path, bones: list[Bone], facing: str = "+z") -> Path:
     pts, jnt, tri = [], [], []
     for i in range(B):
         a = head[i] + arm_t
-        end = (
-            head[kids[i]].mean(axis=0) + arm_t
-            if kids[i]
-            else a + 0.3 * (a - head[parent[i]] - arm_t)
-        )
+        span = np.linalg.norm(head[kids[i]].mean(axis=0) - head[i]) if kids[i] else 0.0
+        end = a + R[i][:, 1] * max(0.02, 0.8 * float(span))
         r = 0.012
         for u, v, w in np.ndindex(2, 2, 2):
             p = a + (end - a) * u + np.array([v - 0.5, w - 0.5, (u + v) % 2 - 0.5]) * 2 * r
@@ -289,3 +245,32 @@ def build_rig(file: Path, bones: list[Bone], facing: str = "+z") -> Path:
     doc.set_binary_blob(data)
     doc.save_binary(str(file))
     return file
+
+
+def rigify_metarig(name: str) -> list[Bone]:
+    """Bones of one of Rigify's meta-rigs (``"Animals/wolf"``, ``"Animals/horse"``,
+    ``"Basic/basic_quadruped"``...) read from its script in the bpy wheel."""
+    import importlib.util
+    import re
+
+    spec = importlib.util.find_spec("bpy")
+    assert spec is not None and spec.origin, "bpy (the Blender wheel) is required"
+    root = Path(spec.origin).parent
+    (script,) = root.glob(f"*/scripts/addons_core/rigify/metarigs/{name}.py")
+    src = script.read_text()
+    rows = []
+    pat = r"edit_bones\.new\('([^']+)'\)(.*?)(?=edit_bones\.new|\Z)"
+    for m in re.finditer(pat, src, re.S):
+        head = re.search(r"bone\.head = ([^\n]+)", m.group(2))
+        par = re.search(r"bone\.parent = arm\.edit_bones\[bones\['([^']+)'\]\]", m.group(2))
+        assert head is not None
+        x, y, z = (float(v) for v in head.group(1).split(","))
+        rows.append((m.group(1), par.group(1) if par else None, (-y, x, z)))
+    parent = {n: p for n, p, _ in rows}
+
+    def depth(n: str) -> int:
+        p = parent[n]
+        return 0 if p is None else depth(p) + 1
+
+    rows.sort(key=lambda r: depth(r[0]))
+    return rows

@@ -26,7 +26,7 @@ from quadwalk.rig import (
 from quadwalk.rig.chains import split_name
 from quadwalk.rig.skeleton import frame_rotation
 from quadwalk.walkspec import ReachError
-from rig_fixtures import build_rig, cat_bones, horse_bones, rigify_bones
+from rig_fixtures import build_rig, cat_bones, horse_bones, rigify_metarig
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG2 = ROOT / "examples" / "fig2.json"
@@ -231,23 +231,61 @@ def test_rig_map_overrides(driven: dict) -> None:
 def test_too_fast_refused_with_the_rigs_limit(driven: dict) -> None:
     _, _, rig, chains, _ = driven["cat"]
     graph = quadwalk.load_path_graph(FIG2)
-    with pytest.raises(ReachError, match=r"its fastest walk is 0\.\d+ m/s") as e:
-        drive(rig, chains, graph, speed=1.0, gait="walk", fps=30)
+    with pytest.raises(ReachError, match=r"its fastest walk is 1\.\d+ m/s") as e:
+        drive(rig, chains, graph, speed=1.6, gait="walk", fps=30)
     assert "\n" not in str(e.value)
 
 
-def test_rigify_metarig_names(tmp_path: Path) -> None:
-    src = build_rig(tmp_path / "rigify.glb", rigify_bones(), "+x")
+RIGIFY = {
+    # meta-rig: (speed m/s, fore leg, hind leg, spine, neck, tail[0])
+    "Basic/basic_quadruped": (
+        1.0,
+        ["shoulder.L", "front_thigh.L", "front_shin.L", "front_foot.L", "front_toe.L"],
+        ["thigh.L", "shin.L", "foot.L", "toe.L"],
+        ["spine.005", "spine.006", "spine.007", "spine.008"],
+        ["spine.009", "spine.010", "spine.011"],
+        "spine.003",
+    ),
+    "Animals/wolf": (
+        1.0,
+        ["shoulder.L", "front_thigh.L", "front_shin.L", "front_foot.L", "front_toe.L"],
+        ["thigh.L", "shin.L", "foot.L", "toe.L"],
+        ["spine.005", "spine.006", "spine.007", "spine.008"],
+        ["spine.009", "spine.010", "spine.011", "face"],
+        "spine.003",
+    ),
+    "Animals/horse": (
+        1.2,
+        ["shoulder.L", "upper_arm.L", "forearm.L", "forefoot.L", "f_toe.L", "f_hoof.L"],
+        ["thigh.L", "lower_leg.L", "hind_foot.L", "r_toe.L", "r_hoof.L"],
+        ["spine.002", "spine.003", "spine.004", "spine.005"],
+        ["spine.006", "neck.001", "neck.002", "neck.003", "neck.004", "head"],
+        "tail.001",
+    ),
+    "Animals/cat": (
+        0.5,
+        ["shoulder.L", "upper_arm.L", "forearm.L", "hand.L", "f_toe.L"],
+        ["thigh.L", "shin.L", "foot.L", "r_toe.L"],
+        ["spine", "spine.001", "spine.002", "spine.003"],
+        ["spine.004", "spine.005", "spine.006", "face"],
+        "tail.001",
+    ),
+}
+
+
+@pytest.mark.parametrize("metarig", list(RIGIFY))
+def test_rigify_metarigs(tmp_path: Path, metarig: str) -> None:
+    """Rigify's own quadruped meta-rigs (bone names and rest heads from the scripts in
+    the bpy wheel; palms, fingers and face bones included) map by name and walk."""
+    speed, fore, hind, spine, neck, tail = RIGIFY[metarig]
+    src = build_rig(tmp_path / "rigify.glb", rigify_metarig(metarig), "+z")
     rig = read_rig(src)
     chains = find_chains(rig)
     named = chains.named(rig)
-    assert named["LF"] == ["shoulder.L", "front_thigh.L", "front_shin.L", "front_foot.L",
-                           "front_toe.L"]  # fmt: skip
-    assert named["RH"] == ["thigh.R", "shin.R", "foot.R", "toe.R"]
-    assert named["spine"] == ["spine.005", "spine.006", "spine.007", "spine.008"]
-    assert named["neck"] == ["spine.009", "spine.010", "spine.011"]
-    assert named["tail"] == ["spine.003", "spine.002", "spine.001", "spine"]
-    motion = drive(rig, chains, quadwalk.load_path_graph(FIG2), speed=0.6, gait="walk", fps=30)
+    assert named["LF"] == fore and named["RF"] == [n[:-1] + "R" for n in fore]
+    assert named["LH"] == hind and named["RH"] == [n[:-1] + "R" for n in hind]
+    assert named["spine"] == spine and named["neck"] == neck and named["tail"][0] == tail
+    motion = drive(rig, chains, quadwalk.load_path_graph(FIG2), speed=speed, gait="walk", fps=20)
     dst = tmp_path / "rigify_walk.glb"
     write_gltf_clip(src, motion, dst)
     names, P = file_fk(dst)

@@ -100,10 +100,10 @@ def test_too_fast_refused_with_the_rigs_limit(
 ) -> None:
     out = tmp_path / "fast.glb"
     code, _, err = run(
-        capsys, "walk", FIG2, "--rig", cat, "-o", out, "--speed", "0.9", "--gait", "walk"
+        capsys, "walk", FIG2, "--rig", cat, "-o", out, "--speed", "1.6", "--gait", "walk"
     )
     assert code == 2
-    assert "is too fast for a walk of" in err and "its fastest walk is 0." in err
+    assert "is too fast for a walk of" in err and "its fastest walk is 1." in err
     assert len(err.strip().splitlines()) == 1
     assert not out.exists()
 

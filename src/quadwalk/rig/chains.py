@@ -46,10 +46,15 @@ _HIND = (
     "hind", "back", "rear", "thigh", "shin", "femur", "tibia", "fibula", "knee", "stifle",
     "calf", "hock", "tars", "leg", "foot", "toe", "paw", "hoof", "heel", "ankle", "hip",
 )  # fmt: skip
+# Never part of a leg: long words anywhere in the name, short ones as whole words
+# (``forearm`` has an "ear", ``forehead`` is caught by name).
 _NOT_LEG = (
-    "palm", "finger", "thumb", "index", "middle", "ring", "pinky", "digit", "claw", "nail",
-    "ear", "eye", "lid", "brow", "lip", "cheek", "nose", "jaw", "breast", "pelvis", "twist",
-    "pole", "target", "ctrl", "ik_", "_ik", "tweak", "mch", "vis",
+    "finger", "thumb", "index", "middle", "pinky", "digit", "breast", "pelvis", "twist",
+    "target", "tweak", "temple", "tongue", "teeth", "mouth", "whisker", "cheek", "forehead",
+)  # fmt: skip
+_NOT_LEG_WORD = (
+    "palm", "ring", "claw", "nail", "ear", "eye", "lid", "brow", "lip", "nose", "jaw", "chin",
+    "face", "head", "horn", "mane", "wing", "pole", "ctrl", "ik", "mch", "vis",
 )  # fmt: skip
 _HEAD = ("head", "skull", "cranium")
 _PREFIX = re.compile(r"^(?:.*[:|])?(?:(?:def|org|mch|drv)[-_.])?", re.I)
@@ -150,10 +155,21 @@ def split_name(name: str) -> tuple[str | None, str]:
     return side, re.sub(r"[.\- ]", "_", s)
 
 
+def not_leg(base: str) -> bool:
+    """Whether a base name is never part of a leg (digits, face, helpers)."""
+    words = re.split(r"[_\d]+", base)
+    return any(k in base for k in _NOT_LEG) or any(w in _NOT_LEG_WORD for w in words)
+
+
 def leg_kind(base: str) -> str | None:
     """``"F"``, ``"H"`` or None for a bone's base name."""
-    if any(k in base for k in _NOT_LEG):
+    if not_leg(base):
         return None
+    # Rigify's f_/r_ (front, rear): an r_ that is not the side (``r_toe.L``).
+    if base.startswith("f_"):
+        return "F"
+    if base.startswith(("r_", "h_")):
+        return "H"
     if any(k in base for k in _FORE):
         return "F"
     if any(k in base for k in _HIND):
@@ -196,7 +212,7 @@ def legs_by_name(rig: Rig) -> dict[str, tuple[int, ...]]:
         while p >= 0 and info[p][0] == side and (deform[p] or not only_def):
             k = kinds[p]
             base = info[p][1]
-            if k is None and any(w in base for w in _NOT_LEG):
+            if k is None and not_leg(base):
                 break
             if k not in (kind, None):
                 break
@@ -293,6 +309,13 @@ def _subtree(rig: Rig, b: int) -> set[int]:
     return out
 
 
+def _unsided(rig: Rig, b: int) -> int:
+    """``b`` or its nearest ancestor without a side (``pelvis.L`` -> the spine bone)."""
+    while b >= 0 and split_name(rig.names[b])[0] is not None and rig.parents[b] >= 0:
+        b = int(rig.parents[b])
+    return b
+
+
 def _until_branch(rig: Rig, path: list[int]) -> tuple[int, ...]:
     out = []
     for b in path:
@@ -353,8 +376,8 @@ def find_chains(rig: Rig, rig_map: dict[str, Any] | None = None, where: str = "r
                 raise InputError(f"{where}: {leg}: {rig.names[b]} is not a child of {rig.names[a]}")
         legs.append(Leg(leg, tuple(int(b) for b in bones)))
     pos = rig.rest_positions
-    h_att = int(rig.parents[legs[2].top])
-    f_att = int(rig.parents[legs[0].top])
+    h_att = _unsided(rig, int(rig.parents[legs[2].top]))
+    f_att = _unsided(rig, int(rig.parents[legs[0].top]))
     if h_att < 0 or f_att < 0:
         raise InputError(f"{rig.source}: a leg starts at a root bone; legs need a spine above them")
     spine = (

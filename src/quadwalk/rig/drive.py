@@ -57,6 +57,9 @@ TAIL_WAG = 0.1  # radians at the tip, per stride
 #: The trunk walks this share of the hip height lower than the rest pose stands,
 #: so legs modelled straight-ish at rest have room to reach fore and aft.
 STANCE_DROP = 0.04
+#: The most it sinks to let the legs reach a long stride (a crouch beyond looks wrong).
+MAX_DROP = 0.15
+DROP_HOLD = 0.25  # seconds the body holds a lower height around a long step
 _BISECT = 48
 _BENT = 1.0  # radians of rest bends (summed) from which a leg folds by its own alone
 
@@ -449,8 +452,7 @@ def pose(
         raise InputError(f"{rig.source}: the rig has several root bones; one is needed")
     d = pos0[root, 0] - cx
     at = path.evaluate(s + d, extend=True)
-    drop = STANCE_DROP * geo.proportions.hip_height
-    z = pos0[root, 2] + plan.height - drop
+    z = pos0[root, 2] + plan.height
     off = np.stack([np.zeros(F), np.full(F, pos0[root, 1] - cy), z], -1)
     root_pos = np.concatenate([at.position, np.zeros((F, 1))], -1)
     root_pos += np.einsum("fij,fjk,fk->fi", rot_z(at.heading), Rlean, off)
@@ -462,25 +464,36 @@ def pose(
     Q = np.empty((F, B, 4))
     base_R = _unit_rotation(rig.base[:3, :3])
     local_R0 = _unit_rotation(rig.rest_local[:, :3, :3])
-    for b in range(B):
-        p = int(rig.parents[b])
-        if b in leg_at:
-            i = leg_at[b]
-            _solve_into(rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw, want, fold)
-        if p < 0:
-            Pw[:, b] = root_pos
-            Rw[:, b] = want[b]
-            Q[:, b] = quaternions_from_matrices(base_R.T @ want[b])
-            continue
-        Pw[:, b] = Pw[:, p] + scale0[p, 0] * np.einsum(
-            "fij,j->fi", Rw[:, p], rig.rest_translation[b]
-        )
-        if b in want:
-            Rw[:, b] = want[b]
-            Q[:, b] = quaternions_from_matrices(np.swapaxes(Rw[:, p], -1, -2) @ want[b])
-        else:
-            Rw[:, b] = Rw[:, p] @ local_R0[b]
-            Q[:, b] = rig.rest_rotation[b]
+
+    def fk(solve: bool) -> None:
+        for b in range(B):
+            p = int(rig.parents[b])
+            if solve and b in leg_at:
+                i = leg_at[b]
+                _solve_into(rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw, want, fold)
+            if p < 0:
+                Pw[:, b] = root_pos
+                Rw[:, b] = want[b]
+                Q[:, b] = quaternions_from_matrices(base_R.T @ want[b])
+                continue
+            Pw[:, b] = Pw[:, p] + scale0[p, 0] * np.einsum(
+                "fij,j->fi", Rw[:, p], rig.rest_translation[b]
+            )
+            if b in want:
+                Rw[:, b] = want[b]
+                Q[:, b] = quaternions_from_matrices(np.swapaxes(Rw[:, p], -1, -2) @ want[b])
+            else:
+                Rw[:, b] = Rw[:, p] @ local_R0[b]
+                Q[:, b] = rig.rest_rotation[b]
+
+    # The trunk's rotations do not depend on its height: place it once at the rest
+    # height, then lower it (along its own up axis, rolled with the lean) as far as
+    # the legs need to reach their targets, never less than STANCE_DROP.
+    fk(solve=False)
+    up = np.einsum("fij,fjk,k->fi", rot_z(at.heading), Rlean, np.array([0.0, 0.0, 1.0]))
+    drop = trunk_drop(geo, target - Pw[:, [leg.top for leg in chains.legs]], up, tl.fps)
+    root_pos -= drop[:, None] * up
+    fk(solve=True)
     # Root space translation: undo base (a similarity) on the root's world position.
     inv = np.linalg.inv(rig.base)
     root_t = root_pos @ inv[:3, :3].T + inv[:3, 3]
@@ -499,6 +512,35 @@ def pose(
         plan,
         geo,
     )
+
+
+def trunk_drop(
+    geo: RigGeometry, v: NDArray[np.float64], up: NDArray[np.float64], fps: float
+) -> NDArray[np.float64]:
+    """How far the trunk walks below its rest height, per frame, shape (F,), metres.
+
+    ``v`` (F, 4, 3) are the legs' top-to-target vectors with the trunk at rest
+    height, ``up`` (F, 3) the trunk's up axis. Each leg needs ``delta`` with
+    ``|v + delta up| <= reach``; the drop is the most any leg needs (at least
+    :data:`STANCE_DROP`, at most :data:`MAX_DROP` of the hip height), held for
+    :data:`DROP_HOLD` seconds around each need and smoothed, so the body sinks
+    ahead of a long step and rises after it instead of bobbing with every foot.
+    """
+    h = geo.proportions.hip_height
+    reach = np.array([np.linalg.norm(m.reach(np.array([FOLD_MIN]))[0]) for m in geo.legs])
+    reach *= 1.0 - 1e-6
+    vu = np.einsum("fli,fi->fl", v, up)
+    disc = vu**2 - np.einsum("fli,fli->fl", v, v) + reach**2
+    need = -vu - np.sqrt(np.maximum(disc, 0.0))
+    need = np.where(disc < 0, np.inf, need)
+    d = np.clip(need.max(axis=1), STANCE_DROP * h, MAX_DROP * h)
+    n = max(1, round(DROP_HOLD * fps))
+    if len(d) > 1 and n > 1:
+        from scipy.ndimage import maximum_filter1d, uniform_filter1d
+
+        # A running maximum then a mean no wider than it: never below the need.
+        d = uniform_filter1d(maximum_filter1d(d, 2 * n + 1, mode="nearest"), n, mode="nearest")
+    return d
 
 
 def _solve_into(
