@@ -21,6 +21,7 @@ from quadwalk.rig import (
     find_chains,
     read_rig,
     rig_from_rest_matrices,
+    world_transforms,
     write_gltf_clip,
 )
 from quadwalk.rig.chains import split_name
@@ -321,3 +322,28 @@ def test_blender_rest_matrices_and_pose(driven: dict) -> None:
         pose[:, b] = (rel if p < 0 else pose[:, p] @ rel) @ basis[:, b]
     feet = pose[:, [leg.foot for leg in chains.legs]][..., :3, 3] @ Rb.T
     assert np.abs(feet - motion.foot_world).max() < 1e-6
+
+
+def test_lean_leading_head_and_joint_limits_on_a_circle(driven: dict) -> None:
+    """On a steady left circle: every spine bone rolls by eq. 5, the head turns ahead of
+    the chest and the chest ahead of the pelvis, and every leg folds within its limits."""
+    from quadwalk.rig.drive import FOLD_MIN
+    from quadwalk.rig.limits import circle_path
+
+    _, _, rig, chains, _ = driven["cat"]
+    R, V = 2.0, 0.6
+    motion = drive(rig, chains, circle_path(R), speed=V, gait="walk", fps=30, laps=2)
+    W = world_transforms(rig, motion.local_rotation, motion.root_translation)
+    R0 = rig.rest_world[:, :3, :3]
+    turn = W[..., :3, :3] @ np.swapaxes(R0, -1, -2)[None]  # each bone's world turn since rest
+    ypr = Rotation.from_matrix(turn.reshape(-1, 3, 3)).as_euler("ZYX").reshape(*turn.shape[:2], 3)
+    late = slice(len(motion.time) // 2, None)  # the second lap: steady
+    lean = np.arctan(V**2 / (R * 9.81))  # eq. 5, g as quadwalk.constants.G
+    for b in chains.spine:
+        np.testing.assert_allclose(ypr[late, b, 2], lean, atol=2e-3)
+    yaw = np.unwrap(ypr[:, :, 0], axis=0)
+    pelvis, chest, head = chains.spine[0], chains.spine[-1], chains.neck[-1]
+    assert np.all(yaw[late, chest] - yaw[late, pelvis] > 0.05)
+    assert np.all(yaw[late, head] - yaw[late, chest] > 0.02)
+    for i, m in enumerate(motion.geometry.legs):
+        assert FOLD_MIN <= motion.fold[:, i].min() and motion.fold[:, i].max() <= m.fold_max
