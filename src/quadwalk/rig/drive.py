@@ -459,39 +459,45 @@ def pose(
     if root not in want:
         want[root] = rot_z(at.heading) @ Rlean @ R0[root]
 
-    Rw = np.empty((F, B, 3, 3))
-    Pw = np.empty((F, B, 3))
-    Q = np.empty((F, B, 4))
+    # Bone-major, so each bone's frames are contiguous for the per-bone products.
+    Rw = np.empty((B, F, 3, 3))
+    Pw = np.empty((B, F, 3))
+    Q = np.empty((B, F, 4))
     base_R = _unit_rotation(rig.base[:3, :3])
     local_R0 = _unit_rotation(rig.rest_local[:, :3, :3])
 
     def fk(solve: bool) -> None:
-        for b in range(B):
+        # The first pass only places the leg tops: their ancestors, no quaternions.
+        todo = range(B) if solve else sorted(top_and_above)
+        for b in todo:
             p = int(rig.parents[b])
             if solve and b in leg_at:
                 i = leg_at[b]
                 _solve_into(rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw, want, fold)
             if p < 0:
-                Pw[:, b] = root_pos
-                Rw[:, b] = want[b]
-                Q[:, b] = quaternions_from_matrices(base_R.T @ want[b])
+                Pw[b] = root_pos
+                Rw[b] = want[b]
+                if solve:
+                    Q[b] = quaternions_from_matrices(base_R.T @ want[b])
                 continue
-            Pw[:, b] = Pw[:, p] + scale0[p, 0] * np.einsum(
-                "fij,j->fi", Rw[:, p], rig.rest_translation[b]
-            )
+            Pw[b] = Pw[p] + scale0[p, 0] * np.einsum("fij,j->fi", Rw[p], rig.rest_translation[b])
             if b in want:
-                Rw[:, b] = want[b]
-                Q[:, b] = quaternions_from_matrices(np.swapaxes(Rw[:, p], -1, -2) @ want[b])
+                Rw[b] = want[b]
+                if solve:
+                    Q[b] = quaternions_from_matrices(np.swapaxes(Rw[p], -1, -2) @ want[b])
             else:
-                Rw[:, b] = Rw[:, p] @ local_R0[b]
-                Q[:, b] = rig.rest_rotation[b]
+                Rw[b] = Rw[p] @ local_R0[b]
+                Q[b] = rig.rest_rotation[b]
+
+    top_and_above = {b for leg in chains.legs for b in (leg.top, *rig.ancestors(leg.top))}
 
     # The trunk's rotations do not depend on its height: place it once at the rest
     # height, then lower it (along its own up axis, rolled with the lean) as far as
     # the legs need to reach their targets, never less than STANCE_DROP.
     fk(solve=False)
     up = np.einsum("fij,fjk,k->fi", rot_z(at.heading), Rlean, np.array([0.0, 0.0, 1.0]))
-    drop = trunk_drop(geo, target - Pw[:, [leg.top for leg in chains.legs]], up, tl.fps)
+    tops = np.swapaxes(Pw[[leg.top for leg in chains.legs]], 0, 1)
+    drop = trunk_drop(geo, target - tops, up, tl.fps)
     root_pos -= drop[:, None] * up
     fk(solve=True)
     # Root space translation: undo base (a similarity) on the root's world position.
@@ -503,7 +509,7 @@ def pose(
         rig,
         chains,
         np.asarray(tl.time, float),
-        Q,
+        np.ascontiguousarray(np.swapaxes(Q, 0, 1)),
         root_t,
         plan.feet.contact.copy(),
         target @ frame,  # quadwalk -> file: frame^T v
@@ -560,10 +566,10 @@ def _solve_into(
     """IK of leg ``i`` once its parent's world transform is known: fills ``want``."""
     model = geo.legs[i]
     bones = model.leg.bones
-    top = Pw[:, parent] + scale0[parent, 0] * np.einsum(
-        "fij,j->fi", Rw[:, parent], rig.rest_translation[bones[0]]
+    top = Pw[parent] + scale0[parent, 0] * np.einsum(
+        "fij,j->fi", Rw[parent], rig.rest_translation[bones[0]]
     )
-    rel = Rw[:, parent] @ R0[parent].T  # the parent's turn since rest
+    rel = Rw[parent] @ R0[parent].T  # the parent's turn since rest
     v = np.einsum("fji,fj->fi", rel, target - top)
     f, swing, ok = solve_leg(model, v)
     if not np.all(ok):
