@@ -125,3 +125,31 @@ def test_rig_map_by_hand(capsys: pytest.CaptureFixture[str], cat: Path, tmp_path
     assert code == 2 and f"{m}: LF: no bone 'nope' in {cat}" in err
     code, _, err = run(capsys, "walk", FIG2, "--rig-map", m, "-o", tmp_path / "x.npz")
     assert code == 2 and "--rig-map needs --rig" in err
+
+
+def test_gltf_rig_written_back_as_gltf(
+    capsys: pytest.CaptureFixture[str], cat: Path, tmp_path: Path
+) -> None:
+    import pygltflib
+
+    doc = pygltflib.GLTF2().load(str(cat))
+    doc.convert_buffers(pygltflib.BufferFormat.BINFILE)  # buffers as a separate .bin
+    src = tmp_path / "cat.gltf"
+    doc.save_json(str(src))
+    out = tmp_path / "cat_walk.gltf"
+    code, _, err = run(capsys, "walk", FIG2, "--rig", src, "-o", out, "--speed", "0.45",
+                       "--gait", "walk", "--fps", "10")  # fmt: skip
+    assert code == 0, err
+    a, b = json.loads(src.read_text()), json.loads(out.read_text())
+    for key in set(a) | set(b):
+        if key in ("animations", "accessors", "bufferViews", "buffers"):
+            continue
+        assert a.get(key) == b.get(key), key
+    for key in ("accessors", "bufferViews", "buffers"):
+        assert b[key][: len(a[key])] == a[key], key  # the .bin and its views untouched
+    doc = pygltflib.GLTF2().load(str(out))
+    assert len(doc.animations) == 1
+    elsewhere = tmp_path / "sub"
+    elsewhere.mkdir()
+    code, _, err = run(capsys, "walk", FIG2, "--rig", src, "-o", elsewhere / "x.gltf")
+    assert code == 2 and "write it beside" in err and not (elsewhere / "x.gltf").exists()

@@ -188,6 +188,17 @@ def write_gltf_clip(
         raise InputError(f"{out}: a .gltf rig is written back as .gltf (got a .glb output name)")
     if blob is not None and not glb_out:
         raise InputError(f"{out}: a .glb rig is written back as .glb")
+    external = [
+        b["uri"] for b in doc.get("buffers", []) if not b.get("uri", "data:").startswith("data:")
+    ]
+    if (
+        blob is None
+        and external
+        and FilePath(out).resolve().parent != FilePath(src).resolve().parent
+    ):
+        raise InputError(
+            f"{out}: write it beside {src}: its buffers are separate files ({', '.join(external)})"
+        )
     nodes = doc.get("nodes", [])
     if len(nodes) <= max(rig.nodes) or any(
         nodes[n].get("name", f"node{n}") != rig.names[i] for i, n in enumerate(rig.nodes)
