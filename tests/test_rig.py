@@ -347,3 +347,15 @@ def test_lean_leading_head_and_joint_limits_on_a_circle(driven: dict) -> None:
     assert np.all(yaw[late, head] - yaw[late, chest] > 0.02)
     for i, m in enumerate(motion.geometry.legs):
         assert FOLD_MIN <= motion.fold[:, i].min() and motion.fold[:, i].max() <= m.fold_max
+
+
+def test_budget_counts_the_rigs_bones(driven: dict) -> None:
+    """A long walk of a many-boned rig is refused by the memory budget before posing."""
+    from quadwalk.budget import Budget, BudgetError
+
+    _, _, rig, chains, _ = driven["cat"]
+    graph = quadwalk.load_path_graph(FIG2)
+    small = Budget(1e7, 2e8, "")  # 200 MB
+    drive(rig, chains, graph, speed=0.45, gait="walk", fps=30, budget=small)
+    with pytest.raises(BudgetError, match="the budget is"):
+        drive(rig, chains, graph, speed=0.45, gait="walk", fps=30, laps=8, budget=small)

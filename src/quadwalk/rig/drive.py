@@ -61,6 +61,8 @@ STANCE_DROP = 0.04
 MAX_DROP = 0.15
 DROP_HOLD = 0.25  # seconds the body holds a lower height around a long step
 _BISECT = 48
+#: Peak bytes per frame and bone of posing (world rotations and positions, quaternions).
+BYTES_PER_FRAME_BONE = 200
 _BENT = 1.0  # radians of rest bends (summed) from which a leg folds by its own alone
 
 # Bends (radians, about the body's left axis, + turns the next bone backward)
@@ -319,6 +321,11 @@ def drive(
         names=names,
         refuse_too_fast=False,
     )
+    # The dog's estimate knows its 27 joints; a rig's pose arrays grow with its bones.
+    driven = len(chains.trunk) + len(chains.spine) + len(chains.neck) + len(chains.tail)
+    driven += sum(len(leg.bones) for leg in chains.legs)
+    memory = spec.memory + spec.frames * (BYTES_PER_FRAME_BONE * len(rig) + 144 * driven)
+    spec.budget.check(spec.blame, spec.frames, memory, spec.detail)
     plan = plan_walk(path, spec, graph, proportions=geo.proportions)
     try:
         return pose(rig, chains, geo, plan)
