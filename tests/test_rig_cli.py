@@ -120,6 +120,11 @@ def test_rig_map_by_hand(capsys: pytest.CaptureFixture[str], cat: Path, tmp_path
     t1, t3 = names.index("tail1"), names.index("tail3")
     d = np.linalg.norm(P[:, t3] - P[:, t1], axis=1)
     assert np.ptp(d) < 1e-6
+    # The facing axis by hand: the cat faces +Z in its file, as found; -Z turns it round,
+    # and its fore legs would be behind its hind legs.
+    m.write_text(json.dumps({"forward": "-z"}))
+    code, _, err = run(capsys, "walk", FIG2, "--rig", cat, "--rig-map", m, "-o", tmp_path / "b.glb")
+    assert code == 2 and "the fore legs are not ahead of the hind legs" in err
     m.write_text(json.dumps({"LF": ["L_scapula", "nope"]}))
     code, _, err = run(capsys, "walk", FIG2, "--rig", cat, "--rig-map", m, "-o", tmp_path / "x.glb")
     assert code == 2 and f"{m}: LF: no bone 'nope' in {cat}" in err

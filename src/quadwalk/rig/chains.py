@@ -343,7 +343,8 @@ def find_chains(rig: Rig, rig_map: dict[str, Any] | None = None, where: str = "r
     ----------
     rig : Rig
     rig_map : dict or None
-        Chains named by hand (:func:`load_rig_map`); the rest are found.
+        Chains named by hand (:func:`load_rig_map`); the rest are found. Its
+        ``forward`` (the file's facing axis) is :func:`~quadwalk.rig.gltf.read_rig`'s.
     where : str
         How messages name the map.
 
@@ -354,6 +355,7 @@ def find_chains(rig: Rig, rig_map: dict[str, Any] | None = None, where: str = "r
         map naming a bone the rig lacks.
     """
     m = dict(rig_map or {})
+    m.pop("forward", None)  # the file's facing axis, for read_rig
     unknown = sorted(set(m) - set(MAP_KEYS))
     if unknown:
         raise InputError(f"{where}: unknown key {unknown[0]!r}; keys are {', '.join(MAP_KEYS)}")

@@ -36,10 +36,11 @@ def walk_rig(
     rig_kind = args.rig.suffix.lower()
     if kind in (".glb", ".gltf") and kind != rig_kind:
         raise InputError(f"{out}: a {rig_kind} rig is written back as {rig_kind}")
-    rig = read_rig(args.rig)
-    rig_map = None
-    if args.rig_map is not None:
-        rig_map = load_rig_map(args.rig_map)
+    rig_map = None if args.rig_map is None else load_rig_map(args.rig_map)
+    forward = None if rig_map is None else rig_map.get("forward")
+    if forward is not None and not isinstance(forward, str):
+        raise InputError(f'{args.rig_map}: forward must be an axis like "z" or "-x"')
+    rig = read_rig(args.rig, forward=forward)
     chains = find_chains(rig, rig_map, where=str(args.rig_map))
     motion = drive(
         rig,
