@@ -28,6 +28,7 @@ anything is written, naming the rig's own speed or turning limit.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,6 +55,7 @@ _FOLD_CAP = np.radians(165.0)
 #: Peak swing height over hip height (the Labrador's 0.06 m over 0.37 m).
 CLEARANCE_SHARE = 0.06 / LABRADOR_HIP_HEIGHT
 TAIL_WAG = 0.1  # radians at the tip, per stride
+NOD = 0.03  # head nod, radians (the default dog's)
 #: The trunk walks this share of the hip height lower than the rest pose stands,
 #: so legs modelled straight-ish at rest have room to reach fore and aft.
 STANCE_DROP = 0.04
@@ -275,7 +277,7 @@ def _heading(path: Path, s: NDArray[np.float64]) -> NDArray[np.float64]:
 def drive(
     rig: Rig,
     chains: Chains,
-    path_graph_or_path: PathGraph | Path,
+    path_graph_or_path: PathGraph | Path | str | os.PathLike[str],
     *,
     speed: Any = 1.0,
     gait: str = "walk",
@@ -291,7 +293,7 @@ def drive(
     ----------
     rig, chains : from :func:`~quadwalk.rig.gltf.read_rig` and
         :func:`~quadwalk.rig.chains.find_chains`
-    path_graph_or_path : PathGraph or Path
+    path_graph_or_path : PathGraph, Path, or the path of a path graph JSON file
     speed, gait, fps, laps, start_stop, budget
         As for :func:`quadwalk.animate.walk`; speeds and gaits are
         Froude-scaled by the rig's hip height.
@@ -305,6 +307,10 @@ def drive(
         too tight), naming the rig's own limit; nothing is made.
     """
     path = path_graph_or_path
+    if isinstance(path, str | os.PathLike):
+        from quadwalk.path.io import load_path_graph
+
+        path = load_path_graph(path)
     graph = None
     if isinstance(path, PathGraph):
         graph, path = path, build_path(path)
@@ -440,8 +446,13 @@ def pose(
         aim = pts[:, 1] - pts[:, 0]
         turn = wrap_angle(np.arctan2(aim[:, 1], aim[:, 0]) - chest_yaw)
         n = len(chains.neck)
+        # The head nods twice a stride (fading out when the body stands): the neck's
+        # base dips and its last bone pitches back, so the head stays level.
+        top = float(tl.speed.max()) if len(tl.speed) else 0.0
+        nod = NOD * np.sin(4 * np.pi * tl.phase) * (tl.speed / top if top > 0 else 0.0)
         for k, b in enumerate(chains.neck):
-            want[b] = rot_z(chest_yaw + (k + 1) / n * turn) @ Rlean @ R0[b]
+            pitch = nod * (1.0 if k == 0 else -1.0 if k == n - 1 else 0.0)
+            want[b] = rot_z(chest_yaw + (k + 1) / n * turn) @ Rlean @ rot_y(pitch) @ R0[b]
     if chains.tail:
         n = len(chains.tail)
         wag = TAIL_WAG * np.sin(2 * np.pi * tl.phase)
