@@ -17,7 +17,15 @@ The API (issue 11)::
 * :func:`drive`, :class:`RigMotion`, :func:`measure`, :func:`world_transforms`
   — :mod:`quadwalk.rig.drive`;
 * :func:`motion_to_animation` (for .npz / .bvh), :func:`blender_pose`
-  (pose-bone quaternions for the add-on) — :mod:`quadwalk.rig.convert`.
+  (pose-bone quaternions for the add-on) — :mod:`quadwalk.rig.convert`;
+* ``max_speed``, ``min_turning_radius`` (the rig's own limits) —
+  :mod:`quadwalk.rig.limits`; ``quadwalk walk --rig`` — :mod:`quadwalk.rig.cli`.
+
+Names as in the interface of issue 11; additions: ``drive`` also takes
+``start_stop``, ``budget`` and ``names`` (as :func:`quadwalk.animate.walk`), and
+a path graph file name; ``find_chains`` takes ``where`` (how messages name
+the map); the Blender helper is ``blender_pose`` (returns ``(w, x, y, z)``
+pose-bone rotations relative to rest, and the root's location).
 
 Conventions: ``RigMotion.local_rotation`` (F, B, 4) is (x, y, z, w) in each
 bone's parent frame, the file's own convention (so it is also what glTF's
