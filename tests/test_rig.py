@@ -359,3 +359,17 @@ def test_budget_counts_the_rigs_bones(driven: dict) -> None:
     drive(rig, chains, graph, speed=0.45, gait="walk", fps=30, budget=small)
     with pytest.raises(BudgetError, match="the budget is"):
         drive(rig, chains, graph, speed=0.45, gait="walk", fps=30, laps=8, budget=small)
+
+
+def test_gait_changes_keep_feet_planted(driven: dict) -> None:
+    """Speeding up along a line, gait auto: walk, trot and canter (Froude-scaled by the cat's
+    hip height), stance feet still exactly still through every change."""
+    from quadwalk.rig.limits import line_path
+
+    _, _, rig, chains, _ = driven["cat"]
+    motion = drive(rig, chains, line_path(30.0), speed=[(0, 0.5), (8, 1.5), (20, 2.4)], fps=60)
+    assert motion.plan.timeline.track.names == ("walk", "trot", "canter")
+    W = world_transforms(rig, motion.local_rotation, motion.root_translation)
+    feet = W[:, [leg.foot for leg in chains.legs]][..., :3, 3]
+    assert stance_slide(feet, motion.contact) < 1e-6
+    assert np.abs(feet - motion.foot_world).max() < 1e-6

@@ -280,7 +280,7 @@ def drive(
     path_graph_or_path: PathGraph | Path | str | os.PathLike[str],
     *,
     speed: Any = 1.0,
-    gait: str = "walk",
+    gait: str = "auto",
     fps: float = 60.0,
     laps: float = 1.0,
     start_stop: bool | None = None,
