@@ -79,6 +79,16 @@ def test_npz_and_bvh_of_the_rigs_bones(
     text = bvh.read_text()
     assert "ROOT pelvis" in text and "JOINT L_hind_paw" in text
     assert f"Frames: {anim.n_frames}" in text
+    # An independent BVH reader puts the rig's feet where the plan put them.
+    import bvhio
+
+    root = bvhio.readAsHierarchy(str(bvh))
+    joints = {j.Name: j for j, _, _ in root.layout()}
+    for f in (0, anim.n_frames // 3, anim.n_frames - 1):
+        root.loadPose(f, recursive=True)
+        for k, leg in enumerate(chains.legs):
+            got = np.array(joints[rig.names[leg.foot]].PositionWorld)
+            assert np.abs(got - anim.foot_position[f, k]).max() < 1e-3
 
 
 def test_missing_leg_refused_in_one_line(
