@@ -292,6 +292,12 @@ def test_rigify_metarigs(tmp_path: Path, metarig: str) -> None:
     names, P = file_fk(dst)
     feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
     assert stance_slide(P[:, feet], motion.contact) <= 1e-3
+    # The whole foot stands: every bone below it (toes, the wolf's digits) too.
+    for k, leg in enumerate(chains.legs):
+        below = [b for b in range(len(rig)) if leg.foot in rig.ancestors(b)]
+        for b in below:
+            slide = stance_slide(P[:, [names.index(rig.names[b])]], motion.contact[:, [k]])
+            assert slide <= 1e-3, rig.names[b]
 
 
 def test_blender_rest_matrices_and_pose(driven: dict) -> None:

@@ -18,8 +18,9 @@ footholds under its own feet, clearance in proportion; the planner of
   ratios, from plantigrade to unguligrade), found by bisection so that the
   foot reaches its target exactly; the chain then swings and abducts onto
   the target keeping its plane as upright as the body. The foot (last) bone
-  keeps its rest attitude, turned with the body, so its contact point — the
-  point that stands — is the IK target itself and never slides in stance.
+  keeps its rest attitude, turned to the path's heading at its foothold for
+  the whole stance, so its contact point — the point that stands — is the IK
+  target itself and the whole foot stays still in stance.
 
 A leg's bends stay between :data:`FOLD_MIN` and its ``fold_max`` times the
 rest bends (the rig's joint limits); a target beyond them is refused before
@@ -392,10 +393,26 @@ def _refuse(
 def leg_targets(
     rig: Rig, geo: RigGeometry, plan: Plan
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Foot contact targets (F, 4, 3) and foot bone yaw (F,) in quadwalk's world."""
-    target = plan.feet.position.copy()
+    """Foot contact targets (F, 4, 3) and foot bone yaws (F, 4) in quadwalk's world.
+
+    A foot keeps the path's heading at its foothold for the whole stance (the
+    whole foot stands still, not only its contact point) and turns to the next
+    foothold's over the swing, on the same minimum-jerk curve as its position.
+    """
+    from quadwalk.gait.schedule import min_jerk
+
+    feet = plan.feet
+    target = feet.position.copy()
     target[..., 2] += geo.contact[:, 2]
-    return target, plan.heading
+    yaw = np.empty(feet.contact.shape)
+    for leg in range(4):
+        held = plan.path.evaluate(feet.foothold_s[leg], extend=True).heading
+        assert feet.leg_phase is not None
+        i = np.floor(feet.leg_phase[:, leg]).astype(np.intp) - feet.first_step[leg]
+        i = np.clip(i, 0, len(held) - 2)
+        a, b = held[i], held[i + 1]
+        yaw[:, leg] = a + min_jerk(feet.swing[:, leg]) * wrap_angle(b - a)
+    return target, yaw
 
 
 def pose(
@@ -491,7 +508,9 @@ def pose(
             p = int(rig.parents[b])
             if solve and b in leg_at:
                 i = leg_at[b]
-                _solve_into(rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw, want, fold)
+                _solve_into(
+                    rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw[:, i], want, fold
+                )
             if p < 0:
                 Pw[b] = root_pos
                 Rw[b] = want[b]
