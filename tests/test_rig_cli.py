@@ -168,3 +168,24 @@ def test_gltf_rig_written_back_as_gltf(
     elsewhere.mkdir()
     code, _, err = run(capsys, "walk", FIG2, "--rig", src, "-o", elsewhere / "x.gltf")
     assert code == 2 and "write it beside" in err and not (elsewhere / "x.gltf").exists()
+
+
+def test_ease_arcs_slows_the_rig_for_its_tight_arcs(
+    capsys: pytest.CaptureFixture[str], cat: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "eased.glb"
+    args = ("walk", FIG2, "--rig", cat, "-o", out, "--speed", "2.2", "--gait", "trot")
+    code, _, err = run(capsys, *args, "--fps", "20")
+    assert code == 2 and "minimum turning radius" in err and not out.exists()
+    code, _, err = run(capsys, *args, "--fps", "20", "--ease-arcs")
+    assert code == 0, err
+    rig = read_rig(cat)
+    chains = find_chains(rig)
+    graph = __import__("quadwalk").load_path_graph(FIG2)
+    motion = drive(rig, chains, graph, speed=2.2, gait="trot", fps=20, ease_arcs=True)
+    speed = motion.plan.timeline.speed
+    tight = np.abs(motion.plan.curvature) > 0.9  # the radius-1 m arcs
+    assert speed[tight].max() < 0.8 * 2.2 and speed.max() > 0.99 * 2.2
+    names, P = file_fk(out)
+    feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
+    assert np.abs(P[:, feet] - motion.foot_target).max() < 1e-3

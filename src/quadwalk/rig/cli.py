@@ -31,8 +31,6 @@ def walk_rig(
         raise InputError(f"{out}: unknown output type {out.suffix!r} (use {', '.join(KINDS)})")
     if args.size != 1.0:
         raise InputError("--size applies to the default dog; a --rig walks at its own size")
-    if args.ease_arcs:
-        raise InputError("--ease-arcs is not available with --rig yet")
     rig_kind = args.rig.suffix.lower()
     if kind in (".glb", ".gltf") and kind != rig_kind:
         raise InputError(f"{out}: a {rig_kind} rig is written back as {rig_kind}")
@@ -53,6 +51,7 @@ def walk_rig(
         start_stop=args.start_stop,
         budget=budget,
         names=names,
+        ease_arcs=args.ease_arcs,
     )
     if kind in (".glb", ".gltf"):
         from quadwalk.rig.gltf import write_gltf_clip

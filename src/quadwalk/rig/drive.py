@@ -287,6 +287,7 @@ def drive(
     start_stop: bool | None = None,
     budget: Budget | None = None,
     names: dict[str, str] | None = None,
+    ease_arcs: bool = False,
 ) -> RigMotion:
     """Walk ``rig`` along a path graph, planned for its own proportions.
 
@@ -300,6 +301,10 @@ def drive(
         Froude-scaled by the rig's hip height.
     names : dict
         How messages call the arguments (command-line names).
+    ease_arcs : bool
+        Take every arc this rig cannot take at the asked speed as fast as its
+        legs can, slowing before it and speeding up after it
+        (:func:`quadwalk.rig.limits.eased_for_arcs`), instead of refusing.
 
     Raises
     ------
@@ -316,6 +321,10 @@ def drive(
     if isinstance(path, PathGraph):
         graph, path = path, build_path(path)
     geo = measure(rig, chains)
+    if ease_arcs:
+        from quadwalk.rig.limits import eased_for_arcs
+
+        speed = eased_for_arcs(rig, chains, path, speed, gait, laps)
     spec = walk_spec(
         path,
         speed=speed,

@@ -8,6 +8,7 @@ straight line and on steady circles.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -108,3 +109,57 @@ def min_turning_radius(rig: Rig, chains: Chains, gait: Any, speed: float) -> flo
         mid = np.sqrt(lo * hi)
         lo, hi = (lo, mid) if _reachable(rig, chains, circle_path(mid), g, speed) else (mid, hi)
     return float(hi)
+
+
+def max_arc_speed(rig: Rig, chains: Chains, radius: float, gait: Any, top: float) -> float:
+    """Fastest speed (<= ``top``) at which this rig keeps to a steady circle of ``radius``
+    metres in ``gait`` within its legs' reach, m/s (bisection)."""
+    from quadwalk.rig.drive import measure
+
+    circle = circle_path(radius)
+    if _reachable(rig, chains, circle, gait, top):
+        return float(top)
+    lo, hi = 0.05 * np.sqrt(measure(rig, chains).proportions.hip_height), top
+    for _ in range(12):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _reachable(rig, chains, circle, gait, mid) else (lo, mid)
+    return float(lo)
+
+
+def eased_for_arcs(
+    rig: Rig, chains: Chains, path: Path, speed: Any, gait: Any, laps: float
+) -> Callable[[np.ndarray], np.ndarray]:
+    """``speed`` slowed for every arc this rig cannot take at it, as
+    :func:`quadwalk.animate.eased_for_arcs` does for the default dog: 5 % below the
+    rig's fastest steady circle of that radius and no faster than a lean of
+    :data:`~quadwalk.animate.MAX_EASED_LEAN`, held a body length and half the lean's
+    smoothing window beyond both ends of the arc."""
+    from quadwalk.animate import MAX_EASED_LEAN
+    from quadwalk.body.torso import LEAN_RAMP_TIME
+    from quadwalk.gait.schedule import speed_profile
+    from quadwalk.gait.speed import eased
+    from quadwalk.rig.drive import measure
+
+    geo = measure(rig, chains)
+    body = float(np.ptp(geo.proportions.footprint_x))
+    V = speed_profile(speed)
+    laps_n = int(np.ceil(laps)) if path.closed else 1
+    distance = path.total_length * (laps if path.closed else 1.0)
+    limit: dict[float, float] = {}
+    arcs = []
+    starts = np.concatenate([[0.0], np.cumsum(path.length)[:-1]])
+    for lap in range(laps_n):
+        for j in np.flatnonzero(path.is_arc):
+            s0 = lap * path.total_length + starts[j]
+            s1 = s0 + path.length[j]
+            if s0 >= distance:
+                continue
+            top = float(np.max(V(np.linspace(s0, min(s1, distance), 64))))
+            r = float(path.radius[j])
+            if r not in limit:
+                lean_cap = float(np.sqrt(np.tan(MAX_EASED_LEAN) * G * r))
+                limit[r] = 0.95 * max_arc_speed(rig, chains, r, gait, min(1.06 * top, lean_cap))
+            if limit[r] < top:
+                margin = body + 0.5 * LEAN_RAMP_TIME * top
+                arcs.append((s0 - margin, s1 + margin, limit[r]))
+    return eased(V, arcs)
