@@ -178,7 +178,12 @@ def test_body_follows_the_path(driven: dict, name: str) -> None:
     _src, dst, rig, chains, motion = driven[name]
     names, P = file_fk(dst)
     spine = [names.index(rig.names[b]) for b in chains.spine]
-    ground = (P[:, spine] @ rig.frame.T)[..., :2]  # quadwalk world, z up
+    q = P[:, spine] @ rig.frame.T  # quadwalk world, z up
+    # The body leans (eq. 5) about the ground line under it: follow each spine bone
+    # down its leaned up axis, Rz(heading) Rx(lean) e_z, to the ground.
+    h, lean = motion.plan.heading, motion.plan.lean
+    up = np.stack([np.sin(h) * np.sin(lean), -np.cos(h) * np.sin(lean), np.cos(lean)], -1)
+    ground = q[..., :2] - (q[..., 2] / up[:, None, 2])[..., None] * up[:, None, :2]
     path = motion.plan.path
     pts = path.evaluate(np.arange(0.0, path.total_length, 0.005)).position
     off, _ = cKDTree(pts).query(ground.reshape(-1, 2))
