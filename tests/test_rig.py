@@ -31,7 +31,7 @@ from rig_fixtures import build_rig, cat_bones, horse_bones, rigify_metarig
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG2 = ROOT / "examples" / "fig2.json"
-SPEED = {"cat": 0.45, "horse": 0.5}
+SPEED = {"cat": 0.7, "horse": 0.8}
 
 
 @pytest.fixture(scope="module")
