@@ -135,7 +135,7 @@ class Skeleton:
 class Proportions:
     """The measurements a walk is planned from; the Labrador's by default.
 
-    A rig's proportions come from its rest pose (:mod:`quadwalk.rig.measure`).
+    A rig's proportions come from its rest pose (:func:`quadwalk.rig.drive.measure`).
     Speeds, strides and gait changes are Froude-scaled by ``hip_height``
     (``size`` is ``hip_height`` over the Labrador's 0.37 m), footholds sit
     under the rig's own feet and the swing clears the ground in proportion.
@@ -168,11 +168,9 @@ class Proportions:
     @property
     def size(self) -> float:
         """Froude-equivalent size: hip height over the Labrador's (1 = Labrador)."""
-        return self.hip_height / LABRADOR_HIP_HEIGHT
+        from quadwalk.walkspec import HIP_HEIGHT  # here: walkspec imports this module
 
-
-#: Hip joints above the ground at size 1, metres (walkspec.HIP_HEIGHT).
-LABRADOR_HIP_HEIGHT = 0.37
+        return self.hip_height / HIP_HEIGHT
 
 
 def dog_skeleton(size: float = 1.0) -> Skeleton:

@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from quadwalk.animate import HEAD_AIM, TAIL_LAG, Plan, plan_walk
-from quadwalk.body.skeleton import LABRADOR_HIP_HEIGHT, LEGS, Proportions
+from quadwalk.body.skeleton import LEGS, Proportions
 from quadwalk.body.torso import wrap_angle
 from quadwalk.body.transforms import quaternions_from_matrices, rot_x, rot_y, rot_z
 from quadwalk.budget import Budget
@@ -46,7 +46,7 @@ from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.path.segments import Path
 from quadwalk.rig.chains import LEG_NAMES, Chains, Leg
 from quadwalk.rig.skeleton import Rig
-from quadwalk.walkspec import ReachError, walk_spec
+from quadwalk.walkspec import HIP_HEIGHT, ReachError, walk_spec
 
 #: Least share of its rest bends a leg keeps (it never straightens fully or overextends).
 FOLD_MIN = 0.05
@@ -54,7 +54,7 @@ FOLD_MIN = 0.05
 FOLD_MAX = 3.0
 _FOLD_CAP = np.radians(165.0)
 #: Peak swing height over hip height (the Labrador's 0.06 m over 0.37 m).
-CLEARANCE_SHARE = 0.06 / LABRADOR_HIP_HEIGHT
+CLEARANCE_SHARE = 0.06 / HIP_HEIGHT
 TAIL_WAG = 0.1  # radians at the tip, per stride
 NOD = 0.03  # head nod, radians (the default dog's)
 #: The trunk walks this share of the hip height lower than the rest pose stands,
