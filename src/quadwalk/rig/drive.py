@@ -45,7 +45,7 @@ from quadwalk.errors import InputError
 from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.path.segments import Path
 from quadwalk.rig.chains import LEG_NAMES, Chains, Leg
-from quadwalk.rig.skeleton import Rig
+from quadwalk.rig.skeleton import Rig, compose
 from quadwalk.walkspec import HIP_HEIGHT, ReachError, walk_spec
 
 #: Least share of its rest bends a leg keeps (it never straightens fully or overextends).
@@ -221,8 +221,6 @@ def world_transforms(
 ) -> NDArray[np.float64]:
     """Forward kinematics in quadwalk's world: (F, B, 4) rotations and (F, 3) root
     translation -> (F, B, 4, 4) bone transforms."""
-    from quadwalk.rig.skeleton import compose
-
     F, B = local_rotation.shape[:2]
     t = np.broadcast_to(rig.rest_translation, (F, B, 3)).copy()
     roots = rig.parents < 0

@@ -27,7 +27,7 @@ import pygltflib
 from numpy.typing import NDArray
 
 from quadwalk.errors import InputError
-from quadwalk.rig.skeleton import Rig, decompose, frame_rotation
+from quadwalk.rig.skeleton import Rig, axis_vector, compose, decompose, frame_rotation
 from quadwalk.util import atomic_path
 
 if TYPE_CHECKING:
@@ -44,8 +44,6 @@ def _node_matrix(node: pygltflib.Node) -> NDArray[np.float64]:
     t = np.asarray(node.translation if node.translation is not None else [0, 0, 0], float)
     q = np.asarray(node.rotation if node.rotation is not None else [0, 0, 0, 1], float)
     s = np.asarray(node.scale if node.scale is not None else [1, 1, 1], float)
-    from quadwalk.rig.skeleton import compose
-
     return compose(t, q, s)
 
 
@@ -117,8 +115,6 @@ def read_rig(path: str | os.PathLike[str], *, forward: str | None = None) -> Rig
         yaw = facing(rig)
     else:
         # ``forward`` is a glTF world axis; seen after the Y-up -> Z-up turn:
-        from quadwalk.rig.skeleton import axis_vector
-
         f = frame_rotation("y", "z") @ axis_vector(forward, "forward")
         yaw = float(np.arctan2(f[1], f[0]))
     c, s_ = np.cos(-yaw), np.sin(-yaw)
@@ -156,14 +152,13 @@ def _pad(b: bytes, fill: bytes = b"\0") -> bytes:
     return b + fill * (-len(b) % 4)
 
 
-def clip_channels(rig: Rig, motion: RigMotion) -> tuple[list[int], bool]:
-    """Bones whose rotation the clip animates (any frame differs from rest), and
-    whether the root translation moves."""
+def clip_channels(rig: Rig, motion: RigMotion) -> list[int]:
+    """Bones whose rotation the clip animates: those that leave their rest rotation."""
     q = motion.local_rotation
     rest = rig.rest_rotation[None]
     dot = np.abs(np.einsum("fbi,fbi->fb", q, np.broadcast_to(rest, q.shape)))
     moved = np.flatnonzero(np.any(dot < 1.0 - 1e-12, axis=0))
-    return [int(b) for b in moved], True
+    return [int(b) for b in moved]
 
 
 def write_gltf_clip(
@@ -205,7 +200,7 @@ def write_gltf_clip(
     ):
         raise InputError(f"{src}: the file's nodes are not the rig the motion was made for")
 
-    bones, _ = clip_channels(rig, motion)
+    bones = clip_channels(rig, motion)
     roots = [int(b) for b in np.flatnonzero(rig.parents < 0)]
     time = np.asarray(motion.time, np.float32)
     arrays: list[tuple[NDArray[np.float32], str]] = [(time, "SCALAR")]
