@@ -32,6 +32,8 @@ def walk_rig(
     if args.size != 1.0:
         raise InputError("--size applies to the default dog; a --rig walks at its own size")
     rig_kind = args.rig.suffix.lower()
+    if rig_kind not in (".glb", ".gltf"):
+        raise InputError(f"{args.rig}: a rig is a skinned .glb or .gltf file, got {rig_kind!r}")
     if kind in (".glb", ".gltf") and kind != rig_kind:
         raise InputError(f"{out}: a {rig_kind} rig is written back as {rig_kind}")
     rig_map = None if args.rig_map is None else load_rig_map(args.rig_map)
