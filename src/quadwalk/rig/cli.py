@@ -77,4 +77,10 @@ def walk_rig(
         f"{motion.geometry.proportions.hip_height:.3g} m), {F} frames at {args.fps:g} fps, "
         f"{motion.time[-1]:.2f} s"
     )
+    legs = ", ".join(
+        f"{leg.name} {rig.names[leg.top]}..{rig.names[leg.foot]} ({len(leg.bones) - 1} segments)"
+        for leg in chains.legs
+    )
+    n = {k: len(getattr(chains, k)) for k in ("spine", "neck", "tail")}
+    print(f"chains: {legs}; spine {n['spine']}, neck {n['neck']}, tail {n['tail']} bones")
     return 0
