@@ -91,8 +91,16 @@ class Skeleton:
         return len(self.names)
 
     def index(self, name: str) -> int:
-        """Index of a joint by name."""
-        return self.names.index(name)
+        """Index of a joint by name; InputError (a ValueError) naming it when absent."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            from quadwalk.errors import InputError
+
+            raise InputError(
+                f"no joint {name!r}: this is not quadwalk's dog skeleton (an animation of a "
+                "user's rig is exported with quadwalk walk --rig, not re-posed as the dog)"
+            ) from None
 
     @cached_property
     def rest_positions(self) -> NDArray[np.float64]:
@@ -106,14 +114,6 @@ class Skeleton:
     @cached_property
     def paw_indices(self) -> NDArray[np.intp]:
         """Joint indices of the four paws in :data:`LEGS` order."""
-        missing = [f"{leg}_paw" for leg in LEGS if f"{leg}_paw" not in self.names]
-        if missing:
-            from quadwalk.errors import InputError
-
-            raise InputError(
-                f"no joints {', '.join(missing)}: this is not quadwalk's dog skeleton "
-                "(an animation of a user's rig has no dog metrics)"
-            )
         return np.array([self.index(f"{leg}_paw") for leg in LEGS])
 
     def leg_joint(self, leg: str, bone: str) -> int:
