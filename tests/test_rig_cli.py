@@ -69,6 +69,11 @@ def test_npz_and_bvh_of_the_rigs_bones(
                               "--gait", "walk", "--fps", "10")  # fmt: skip
         assert code == 0, err
         assert f"wrote {out}" in text
+    # The dog-only tools refuse a rig's .npz in one line (no traceback).
+    for argv in (("check", npz), ("export", npz, "-o", tmp_path / "dog.glb")):
+        code, _, err = run(capsys, *argv)
+        assert code == 2 and "this is not quadwalk's dog skeleton" in err, argv
+        assert len(err.strip().splitlines()) == 1
     anim = load_animation(npz)
     rig = read_rig(cat)
     chains = find_chains(rig)
