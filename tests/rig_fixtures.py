@@ -79,6 +79,31 @@ def horse_bones() -> list[Bone]:
     return [(order[n], None if p is None else order[p], h) for n, p, h in b]
 
 
+def bear_bones() -> list[Bone]:
+    """A plantigrade bear-like rig (flat soles, hip height 0.58 m) with motion-capture style
+    ``Left``/``Right`` names (``LeftUpLeg``, ``RightForeArm``, ``LeftToeBase``)."""
+    b: list[Bone] = [
+        ("Hips", None, (-0.35, 0.0, 0.62)),
+        ("Spine", "Hips", (-0.1, 0.0, 0.66)),
+        ("Spine2", "Spine", (0.25, 0.0, 0.68)),
+        ("Neck", "Spine2", (0.4, 0.0, 0.72)),
+        ("Head", "Neck", (0.55, 0.0, 0.75)),
+        ("Tail", "Hips", (-0.45, 0.0, 0.6)),
+    ]
+    for side, y in (("Left", 0.13), ("Right", -0.13)):
+        b += [
+            (f"{side}UpLeg", "Hips", (-0.35, y, 0.58)),
+            (f"{side}Leg", f"{side}UpLeg", (-0.3, y, 0.3)),
+            (f"{side}Foot", f"{side}Leg", (-0.38, y, 0.08)),
+            (f"{side}ToeBase", f"{side}Foot", (-0.22, y, 0.01)),
+            (f"{side}Arm", "Spine2", (0.3, y, 0.6)),
+            (f"{side}ForeArm", f"{side}Arm", (0.26, y, 0.33)),
+            (f"{side}Hand", f"{side}ForeArm", (0.3, y, 0.06)),
+            (f"{side}HandEnd", f"{side}Hand", (0.42, y, 0.01)),
+        ]
+    return b
+
+
 def _to_gltf(facing: str) -> np.ndarray:
     """Rotation taking quadwalk's frame (x forward, y left, z up) to glTF's (Y up)."""
     fwd = {"+z": (0, 0, 1), "-z": (0, 0, -1), "+x": (1, 0, 0)}[facing]

@@ -27,7 +27,7 @@ from quadwalk.rig import (
 from quadwalk.rig.chains import split_name
 from quadwalk.rig.skeleton import frame_rotation
 from quadwalk.walkspec import ReachError
-from rig_fixtures import build_rig, cat_bones, horse_bones, rigify_metarig
+from rig_fixtures import bear_bones, build_rig, cat_bones, horse_bones, rigify_metarig
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG2 = ROOT / "examples" / "fig2.json"
@@ -384,3 +384,23 @@ def test_gait_changes_keep_feet_planted(driven: dict) -> None:
     feet = W[:, [leg.foot for leg in chains.legs]][..., :3, 3]
     assert stance_slide(feet, motion.contact) < 1e-6
     assert np.abs(feet - motion.foot_world).max() < 1e-6
+
+
+def test_plantigrade_soles_stay_flat(tmp_path: Path) -> None:
+    """A bear's flat sole (ankle to ball) is part of its rigid foot: in stance the ankle
+    and the ball both stand still, so the heel never swings into the ground."""
+    src = build_rig(tmp_path / "bear.glb", bear_bones(), "+x")
+    rig = read_rig(src)
+    chains = find_chains(rig)
+    assert chains.named(rig)["LH"] == ["LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"]
+    assert chains.named(rig)["RF"] == ["RightArm", "RightForeArm", "RightHand", "RightHandEnd"]
+    motion = drive(rig, chains, quadwalk.load_path_graph(FIG2), speed=0.6, gait="walk", fps=30)
+    dst = tmp_path / "bear_walk.glb"
+    write_gltf_clip(src, motion, dst)
+    names, P = file_fk(dst)
+    ankles = [names.index(rig.names[leg.bones[-2]]) for leg in chains.legs]
+    feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
+    assert stance_slide(P[:, feet], motion.contact) <= 1e-3
+    assert stance_slide(P[:, ankles], motion.contact) <= 1e-3
+    height = (P[:, ankles] @ rig.frame.T)[..., 2]
+    assert height.min() > 0.03  # the ankles (rest height 0.06-0.08 m) stay above the ground

@@ -30,7 +30,7 @@ anything is written, naming the rig's own speed or turning limit.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -53,6 +53,8 @@ FOLD_MIN = 0.05
 #: Most share of its rest bends a leg takes, capped so no joint folds past 165 degrees.
 FOLD_MAX = 3.0
 _FOLD_CAP = np.radians(165.0)
+#: A last leg segment flatter than this at rest is a sole (plantigrade), part of the foot.
+SOLE_SLOPE = np.radians(30.0)
 #: Peak swing height over hip height (the Labrador's 0.06 m over 0.37 m).
 CLEARANCE_SHARE = 0.06 / HIP_HEIGHT
 TAIL_WAG = 0.1  # radians at the tip, per stride
@@ -90,6 +92,11 @@ class LegModel:
     bend: NDArray[np.float64]  # (n,) the bends the fold factor scales
     fold_max: float
     length: float  # sum of segment lengths, metres
+    #: Bones of the rigid foot (the last bone, and a flat sole before it): they keep
+    #: their rest attitude turned to the foothold's heading; the IK ends at the first.
+    foot: tuple[int, ...] = ()
+    #: The contact point minus the IK's end (the foot's first head), rest world, (3,).
+    sole: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
 
     def reach(self, fold: NDArray[np.float64]) -> NDArray[np.float64]:
         """Top-to-foot vectors in the rest frame at fold factors ``fold`` (...,) -> (..., 3)."""
@@ -113,9 +120,22 @@ def _bends(seg: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def leg_model(rig: Rig, leg: Leg) -> LegModel:
-    """Segments, rest bends and fold range of a leg."""
+    """Segments, rest bends and fold range of a leg.
+
+    A plantigrade sole (a last segment within :data:`SOLE_SLOPE` of the ground at
+    rest, ankle to ball) joins the rigid foot, so the heel never swings into the
+    ground; a leg keeps at least two IK segments.
+    """
     pos = rig.rest_positions[list(leg.bones)]
     seg = np.diff(pos, axis=0)
+    n_ik = len(seg)
+    while n_ik > 2:
+        d = seg[n_ik - 1]
+        if abs(d[2]) > np.tan(SOLE_SLOPE) * float(np.hypot(d[0], d[1])):
+            break
+        n_ik -= 1
+    sole = pos[-1] - pos[n_ik]
+    seg = seg[:n_ik]
     rest = _bends(seg)
     n = len(seg)
     # A leg modelled nearly straight cannot fold by scaling its own small bends:
@@ -127,7 +147,8 @@ def leg_model(rig: Rig, leg: Leg) -> LegModel:
     nz = np.abs(bend) > 1e-6
     cap = float(np.min(_FOLD_CAP / np.abs(bend[nz]))) if np.any(nz) else FOLD_MAX
     length = float(np.sum(np.linalg.norm(seg, axis=1)))
-    return LegModel(leg, seg, rest, bend, min(FOLD_MAX, cap), length)
+    foot = tuple(leg.bones[n_ik:])
+    return LegModel(leg, seg, rest, bend, min(FOLD_MAX, cap), length, foot, sole)
 
 
 @dataclass(frozen=True, eq=False)
@@ -486,6 +507,9 @@ def pose(
             want[b] = rot_z(yaw) @ Rlean @ R0[b]
 
     target, foot_yaw = leg_targets(rig, geo, plan)
+    # Where each leg's IK ends: the contact point less the rigid foot's sole, turned.
+    sole = np.stack([m.sole for m in geo.legs])
+    effector = target - np.einsum("flij,lj->fli", rot_z(foot_yaw), sole)
     leg_at = {leg.top: i for i, leg in enumerate(chains.legs)}
     fold = np.zeros((F, 4))
 
@@ -516,7 +540,7 @@ def pose(
             if solve and b in leg_at:
                 i = leg_at[b]
                 _solve_into(
-                    rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw[:, i], want, fold
+                    rig, geo, i, p, Rw, Pw, R0, scale0, effector[:, i], foot_yaw[:, i], want, fold
                 )
             if p < 0:
                 Pw[b] = root_pos
@@ -541,7 +565,7 @@ def pose(
     fk(solve=False)
     up = np.einsum("fij,fjk,k->fi", rot_z(at.heading), Rlean, np.array([0.0, 0.0, 1.0]))
     tops = np.swapaxes(Pw[[leg.top for leg in chains.legs]], 0, 1)
-    drop = trunk_drop(geo, target - tops, up, tl.fps)
+    drop = trunk_drop(geo, effector - tops, up, tl.fps)
     root_pos -= drop[:, None] * up
     fk(solve=True)
     # Root space translation: undo base (a similarity) on the root's world position.
@@ -623,9 +647,11 @@ def _solve_into(
     fold[:, i] = f
     phi = np.cumsum(f[:, None] * model.bend - model.rest_bend, axis=-1)
     turn = rel @ swing
-    for k, b in enumerate(bones[:-1]):
+    for k, b in enumerate(bones[: len(bones) - len(model.foot)]):
         want[b] = turn @ rot_y(phi[:, k]) @ R0[b]
-    want[bones[-1]] = rot_z(foot_yaw) @ R0[bones[-1]]
+    yaw = rot_z(foot_yaw)
+    for b in model.foot:
+        want[b] = yaw @ R0[b]
 
 
 class LegReachError(Exception):
