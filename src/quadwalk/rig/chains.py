@@ -76,8 +76,9 @@ class Leg:
     bones : tuple of int
         Bone indices from the top (shoulder or hip) to the foot; the IK
         segments run from each bone's head to the next one's, the last bone
-        (the foot or toe) keeps its rest attitude, turned with the body, and
-        its head is the foot's contact point.
+        (the foot or toe, and a flat sole before it) keeps its rest attitude,
+        turned to its foothold's heading, and its head is the foot's contact
+        point.
     """
 
     name: str
