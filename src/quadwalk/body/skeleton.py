@@ -92,8 +92,16 @@ class Skeleton:
         return len(self.names)
 
     def index(self, name: str) -> int:
-        """Index of a joint by name."""
-        return self.names.index(name)
+        """Index of a joint by name; InputError (a ValueError) naming it when absent."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            from quadwalk.errors import InputError
+
+            raise InputError(
+                f"no joint {name!r}: this is not quadwalk's dog skeleton (an animation of a "
+                "user's rig is exported with quadwalk walk --rig, not re-posed as the dog)"
+            ) from None
 
     @cached_property
     def rest_positions(self) -> NDArray[np.float64]:
@@ -122,6 +130,48 @@ class Skeleton:
     def hind_lengths(self) -> dict[str, float]:
         """Hind limb segment lengths at this size, metres."""
         return {k: v * self.size for k, v in HIND_LENGTHS.items()}
+
+
+@dataclass(frozen=True, eq=False)
+class Proportions:
+    """The measurements a walk is planned from; the Labrador's by default.
+
+    A rig's proportions come from its rest pose (:func:`quadwalk.rig.drive.measure`).
+    Speeds, strides and gait changes are Froude-scaled by ``hip_height``
+    (``size`` is ``hip_height`` over the Labrador's 0.37 m), footholds sit
+    under the rig's own feet and the swing clears the ground in proportion.
+
+    Parameters
+    ----------
+    hip_height, shoulder_height : float
+        Hip and shoulder joints above the ground at rest, metres.
+    hip_width, shoulder_width : float
+        Distance between the left and right hip (shoulder) joints, metres.
+    footprint_x, footprint_y : array, shape (4,)
+        Rest foot contact points relative to the body centre (LF RF LH RH),
+        metres, x forward, y left.
+    fore_length, hind_length : float
+        Length of the fore (hind) leg chain, joint to joint, metres.
+    clearance : float
+        Peak swing height, metres.
+    """
+
+    hip_height: float
+    shoulder_height: float
+    hip_width: float
+    shoulder_width: float
+    footprint_x: NDArray[np.float64]
+    footprint_y: NDArray[np.float64]
+    fore_length: float
+    hind_length: float
+    clearance: float
+
+    @property
+    def size(self) -> float:
+        """Froude-equivalent size: hip height over the Labrador's (1 = Labrador)."""
+        from quadwalk.walkspec import HIP_HEIGHT  # here: walkspec imports this module
+
+        return self.hip_height / HIP_HEIGHT
 
 
 def dog_skeleton(size: float = 1.0) -> Skeleton:
