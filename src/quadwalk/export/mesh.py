@@ -672,6 +672,9 @@ def dog_mesh(skeleton: Skeleton | None = None) -> DogMesh:
         per skeleton shape (about a second), then scaled.
     """
     sk = dog_skeleton() if skeleton is None else skeleton
+    # A rig's skeleton (quadwalk.rig) has other joints: refuse it in one line.
+    for name in dog_skeleton().names:
+        sk.index(name)
     size = float(sk.size)
     off = np.ascontiguousarray(sk.offsets, dtype=np.float64) / size
     b = _unit_mesh(tuple(sk.names), np.asarray(sk.parents, np.intp).tobytes(), off.tobytes())
