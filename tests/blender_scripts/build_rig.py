@@ -1,0 +1,202 @@
+"""Build a skinned quadruped test rig in headless Blender and export it as .glb.
+
+Run as a script (never imported by pytest, so Blender's global state stays in
+this process)::
+
+    python tests/blender_scripts/build_rig.py KIND OUT.glb OUT.json
+
+KIND is one of
+
+- ``wolf``: Rigify's wolf meta-rig (``rigify.metarigs.Animals.wolf``), Rigify
+  names (``thigh.L``, ``front_shin.R``, ``spine.004``, ...), digitigrade legs
+  of four segments, 0.8 m at the withers;
+- ``horse``: Rigify's horse meta-rig renamed to the ``_l``/``_r`` convention
+  (``thigh_l``, ``forearm_r``, ``spine_003``), unguligrade legs of five
+  segments, 1.4 m at the withers;
+- ``wolf-three-legs``: the wolf without its right foreleg (``front_thigh.R``
+  and every bone below it), for the missing-chain error.
+
+Each rig gets one mesh: a metaball capsule around every body bone (not the
+face or the toes' fingers), converted to a mesh and parented to the armature
+with Blender's automatic (bone heat) weights, so the file is skinned the way
+an artist's would be. The glTF is written by Blender's own exporter (GLB,
+skins, no animation) and the JSON next to it records what the tests compare
+against: bone names, the armature-space heads and tails (Blender, Z up), the
+mesh's rest vertices and face count, and the seconds the build took.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+import time
+
+import bpy
+import numpy as np
+
+#: Capsule radius per bone family, as a fraction of the rig's withers height.
+RADIUS = {
+    "torso": 0.13,
+    "neck": 0.075,
+    "head": 0.08,
+    "leg": 0.04,
+    "tail": 0.035,
+    "feature": 0.05,
+}
+
+_FINGERS = ("palm", "pinky", "ring", "middle", "index", "thumb")
+_HEAD = ("face", "skull", "head", "jaw", "ear", "eye", "nose", "mane")
+
+
+def _typed_root(pb: bpy.types.PoseBone) -> bpy.types.PoseBone | None:
+    """The nearest bone at or above pb that carries a Rigify rig type."""
+    while pb is not None and not pb.rigify_type:
+        pb = pb.parent
+    return pb
+
+
+def _family(pb: bpy.types.PoseBone) -> str | None:
+    """Which capsule a bone gets (None: none), from its name and its Rigify rig type."""
+    low = pb.name.lower()
+    above = [p.name for p in pb.parent_recursive]
+    if any(f in low for f in _FINGERS) or "face" in above or "mane" in low:
+        return None
+    if any(k in low for k in ("thigh", "shin", "foot", "toe", "arm", "leg", "hoof")):
+        return "leg"
+    root = _typed_root(pb)
+    kind = root.rigify_type if root is not None else ""
+    if kind == "spines.basic_tail":
+        return "tail"
+    if kind == "spines.super_head":
+        connected = [c for c in pb.children if c.bone.use_connect]
+        return "neck" if connected else "head"
+    if any(h in low for h in _HEAD):
+        return "feature"
+    return "torso"
+
+
+def _metarig(kind: str) -> bpy.types.Object:
+    bpy.ops.preferences.addon_enable(module="rigify")
+    mod = importlib.import_module(f"rigify.metarigs.Animals.{kind}")
+    arm = bpy.data.armatures.new(f"{kind}_rig")
+    obj = bpy.data.objects.new(f"{kind}_rig", arm)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    mod.create(obj)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return obj
+
+
+def _delete_chain(obj: bpy.types.Object, top: str) -> None:
+    bpy.ops.object.mode_set(mode="EDIT")
+    eb = obj.data.edit_bones
+    doomed = [b for b in eb if b.name == top or top in [p.name for p in b.parent_recursive]]
+    for b in doomed:
+        eb.remove(b)
+    bpy.ops.object.mode_set(mode="OBJECT")
+
+
+def _rename_lr(obj: bpy.types.Object) -> None:
+    """Rigify ``thigh.L`` / ``spine.003`` to the ``thigh_l`` / ``spine_003`` convention."""
+    for b in obj.data.bones:
+        n = b.name.replace(".L", "_l").replace(".R", "_r")
+        b.name = n.replace(".", "_")
+
+
+def _skin(obj: bpy.types.Object, height: float) -> bpy.types.Object:
+    mb = bpy.data.metaballs.new("body")
+    mb.resolution = 0.02 * height
+    mb.render_resolution = mb.resolution
+    mb.threshold = 0.6
+    ball = bpy.data.objects.new("body", mb)
+    bpy.context.scene.collection.objects.link(ball)
+    for pb in obj.pose.bones:
+        b = pb.bone
+        fam = _family(pb)
+        if fam is None:
+            continue
+        head, tail = np.array(b.head_local), np.array(b.tail_local)
+        axis = tail - head
+        length = float(np.linalg.norm(axis))
+        if length < 1e-6:
+            continue
+        el = mb.elements.new(type="CAPSULE")
+        el.co = (head + tail) / 2
+        el.radius = RADIUS[fam] * height
+        if fam == "feature":
+            # ears, jaws, eyes: thin for their length, not a ball per bone
+            el.radius = min(el.radius, 0.3 * length)
+        el.size_x = length / 2
+        # The capsule's long axis is its local x.
+        el.rotation = _quat_x_to(axis / length)
+    bpy.ops.object.select_all(action="DESELECT")
+    bpy.context.view_layer.objects.active = ball
+    ball.select_set(True)
+    bpy.ops.object.convert(target="MESH")
+    mesh = bpy.context.view_layer.objects.active
+    mesh.name = "body"
+    mesh.data.name = "body"
+    mat = bpy.data.materials.new("fur")
+    mat.diffuse_color = (0.55, 0.4, 0.28, 1.0)
+    mesh.data.materials.append(mat)
+    bpy.ops.object.select_all(action="DESELECT")
+    mesh.select_set(True)
+    obj.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.parent_set(type="ARMATURE_AUTO")
+    return mesh
+
+
+def _quat_x_to(d: np.ndarray) -> tuple[float, float, float, float]:
+    """Blender (w, x, y, z) quaternion turning +x onto the unit vector d."""
+    from mathutils import Vector
+
+    q = Vector((1.0, 0.0, 0.0)).rotation_difference(Vector(d.tolist()))
+    return (q.w, q.x, q.y, q.z)
+
+
+def build(kind: str, out_glb: str, out_json: str) -> None:
+    t0 = time.perf_counter()
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    base = {"wolf": "wolf", "wolf-three-legs": "wolf", "horse": "horse"}[kind]
+    obj = _metarig(base)
+    if kind == "wolf-three-legs":
+        _delete_chain(obj, "front_thigh.R")
+    if kind == "horse":
+        _rename_lr(obj)
+    heads = np.array([b.head_local for b in obj.data.bones])
+    tails = np.array([b.tail_local for b in obj.data.bones])
+    height = float(np.concatenate([heads, tails])[:, 2].max())
+    mesh = _skin(obj, height)
+    groups = [g.name for g in mesh.vertex_groups]
+    verts = np.array([v.co for v in mesh.data.vertices])
+    bpy.ops.object.select_all(action="SELECT")
+    bpy.ops.export_scene.gltf(
+        filepath=out_glb,
+        export_format="GLB",
+        export_skins=True,
+        export_animations=False,
+        export_apply=False,
+        export_yup=True,
+    )
+    info = {
+        "kind": kind,
+        "names": [b.name for b in obj.data.bones],
+        "parents": [b.parent.name if b.parent else None for b in obj.data.bones],
+        "heads": heads.tolist(),
+        "tails": tails.tolist(),
+        "height": height,
+        "mesh_vertices": verts.tolist(),
+        "mesh_faces": len(mesh.data.polygons),
+        "mesh_triangles": int(sum(len(p.vertices) - 2 for p in mesh.data.polygons)),
+        "vertex_groups": groups,
+        "seconds": time.perf_counter() - t0,
+    }
+    with open(out_json, "w") as f:
+        json.dump(info, f)
+
+
+if __name__ == "__main__":
+    build(*sys.argv[1:4])
