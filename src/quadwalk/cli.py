@@ -361,6 +361,20 @@ def cmd_edit(args: argparse.Namespace) -> int:
     return run_until_stopped(server)
 
 
+# --- blender-addon (issue 11, rigblender) ---
+def cmd_blender_addon(args: argparse.Namespace) -> int:
+    from quadwalk.blender import write_addon
+
+    out = write_addon(args.output, args.wheel)
+    print(
+        f"wrote {out}: install in Blender 4.2+ (Edit > Preferences > Add-ons > Install from Disk)"
+    )
+    return 0
+
+
+# --- end blender-addon ---
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="quadwalk",
@@ -537,6 +551,31 @@ def build_parser() -> argparse.ArgumentParser:
     )
     # The server stops itself on SIGTERM (and removes its folder).
     ed.set_defaults(func=cmd_edit, own_signals=True)
+
+    # --- blender-addon (issue 11, rigblender) ---
+    ba = sub.add_parser(
+        "blender-addon",
+        help="write the Blender add-on (4.2+): bake a walk onto an armature in Blender",
+    )
+    ba.add_argument(
+        "-o",
+        "--output",
+        default=FilePath("quadwalk_blender.zip"),
+        type=FilePath,
+        metavar="OUT.zip",
+        help="default quadwalk_blender.zip",
+    )
+    ba.add_argument(
+        "--wheel",
+        action="append",
+        default=[],
+        type=FilePath,
+        metavar="FILE.whl",
+        help="bundle this wheel (scipy, pygltflib for Blender's Python) in the extension "
+        "(repeatable; see docs/rigs.md)",
+    )
+    ba.set_defaults(func=cmd_blender_addon)
+    # --- end blender-addon ---
     return p
 
 
