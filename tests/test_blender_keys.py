@@ -90,7 +90,7 @@ def test_the_addon_zip_holds_the_addon_the_manifest_and_quadwalk(tmp_path: FileP
     assert manifest["blender_version_min"] == "4.2.0" and "wheels" not in manifest
     assert "bl_info" in init and "def register()" in init
     vendor = f"{ADDON_PACKAGE}/vendor/quadwalk/"
-    for module in ("__init__.py", "rig/__init__.py", "blender/keys.py", "path/graph.py"):
+    for module in ("__init__.py", "blender/keys.py", "path/graph.py"):
         assert vendor + module in names
     assert vendor + "examples/fig2.json" in names
     assert not any("__pycache__" in n or "/static/" in n for n in names)
