@@ -43,7 +43,11 @@ RADIUS = {
     "leg": 0.04,
     "tail": 0.035,
     "feature": 0.05,
+    "snout": 0.075,
 }
+
+#: The skin's base colour, linear RGBA.
+FUR = (0.45, 0.28, 0.15, 1.0)
 
 _FINGERS = ("palm", "pinky", "ring", "middle", "index", "thumb")
 _HEAD = ("face", "skull", "head", "jaw", "ear", "eye", "nose", "mane")
@@ -60,8 +64,12 @@ def _family(pb: bpy.types.PoseBone) -> str | None:
     """Which capsule a bone gets (None: none), from its name and its Rigify rig type."""
     low = pb.name.lower()
     above = [p.name for p in pb.parent_recursive]
+    if "face" in above and low in ("nose", "jaw", "chin"):
+        return "snout"
     if any(f in low for f in _FINGERS) or "face" in above or "mane" in low:
         return None
+    if "breast" in low:
+        return "feature"
     if any(k in low for k in ("thigh", "shin", "foot", "toe", "arm", "leg", "hoof")):
         return "leg"
     root = _typed_root(pb)
@@ -139,7 +147,9 @@ def _skin(obj: bpy.types.Object, height: float) -> bpy.types.Object:
     mesh.name = "body"
     mesh.data.name = "body"
     mat = bpy.data.materials.new("fur")
-    mat.diffuse_color = (0.55, 0.4, 0.28, 1.0)
+    if mat.node_tree is None:  # Blender before 5.0 makes node-less materials
+        mat.use_nodes = True
+    mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = FUR
     mesh.data.materials.append(mat)
     bpy.ops.object.select_all(action="DESELECT")
     mesh.select_set(True)

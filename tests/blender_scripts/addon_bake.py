@@ -1,0 +1,129 @@
+"""Install the quadwalk add-on zip in a fresh headless Blender and bake a walk with it.
+
+    python tests/blender_scripts/addon_bake.py ADDON.zip MODE GRAPH.json OUT.npz KIND \
+        SPEED GAIT FPS LAPS
+
+MODE is ``extension`` (``extensions.package_install_files`` into the user
+repository) or ``legacy`` (``preferences.addon_install`` + ``addon_enable``).
+Set ``BLENDER_USER_RESOURCES`` to an empty folder so nothing lands in the
+user's own Blender. KIND is ``wolf`` (Rigify's wolf meta-rig) or
+``wolf-three-legs`` (without ``front_thigh.R`` and below). The script selects
+the armature, fills the panel's settings and runs ``quadwalk.bake_walk``, then
+writes (Blender world, Z up, metres):
+
+- ``result`` the operator's result, ``report`` its last message;
+- ``actions`` the Action names, ``curves`` (C,) the F-curve data paths with
+  their array index (``path[index]``), ``keys`` (C,) keys per curve;
+- ``names`` (B,), ``rest_world`` (B, 4, 4), ``tails_rest`` (B, 3);
+- ``frames`` (F,) every frame 0..end; ``pose_world`` (F, B, 4, 4) every
+  bone's world matrix as Blender evaluates the Action;
+- ``contact`` (F, 4) the planner's stance flags (LF, RF, LH, RH) for the same
+  request, from the library the add-on bundles.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+
+import bpy
+import numpy as np
+
+
+def _install(zip_path: str, mode: str) -> str:
+    if mode == "extension":
+        bpy.ops.extensions.package_install_files(
+            filepath=zip_path, repo="user_default", enable_on_install=True
+        )
+        return "bl_ext.user_default.quadwalk_blender"
+    bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
+    bpy.ops.preferences.addon_enable(module="quadwalk_blender")
+    return "quadwalk_blender"
+
+
+def _metarig(kind: str) -> bpy.types.Object:
+    bpy.ops.preferences.addon_enable(module="rigify")
+    mod = importlib.import_module("rigify.metarigs.Animals.wolf")
+    arm = bpy.data.armatures.new("wolf")
+    obj = bpy.data.objects.new("wolf", arm)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    mod.create(obj)
+    if kind == "wolf-three-legs":
+        eb = obj.data.edit_bones
+        leg = [b for b in eb if "front_thigh.R" in [b.name, *(p.name for p in b.parent_recursive)]]
+        for b in leg:
+            eb.remove(b)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return obj
+
+
+def _curves(obj):
+    from bpy_extras import anim_utils
+
+    ad = obj.animation_data
+    if ad is None or ad.action is None:
+        return []
+    bag = anim_utils.action_get_channelbag_for_slot(ad.action, ad.action_slot)
+    return list(bag.fcurves) if bag is not None else []
+
+
+def main(zip_path, mode, graph, out, kind, speed, gait, fps, laps) -> None:
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    module = _install(os.path.abspath(zip_path), mode)
+    assert module in bpy.context.preferences.addons, f"{module} not enabled"
+    obj = _metarig(kind)
+    s = bpy.context.scene.quadwalk
+    s.path, s.speed, s.gait, s.fps, s.laps = graph, float(speed), gait, int(fps), float(laps)
+    reports = []
+    try:
+        result = bpy.ops.quadwalk.bake_walk()
+    except RuntimeError as e:  # an operator that reports ERROR raises in background mode
+        result, reports = {"CANCELLED"}, [str(e)]
+    curves = _curves(obj)
+    bones = obj.data.bones
+    names = [b.name for b in bones]
+    W = np.array(obj.matrix_world)
+    rest_world = W @ np.array([np.array(b.matrix_local) for b in bones])
+    scene = bpy.context.scene
+    frames = np.arange(scene.frame_start, scene.frame_end + 1) if curves else np.zeros(0, int)
+    pose_world = np.empty((len(frames), len(bones), 4, 4))
+    buf = np.empty(len(bones) * 16, dtype=np.float32)
+    for k, f in enumerate(frames):
+        scene.frame_set(int(f))
+        obj.pose.bones.foreach_get("matrix", buf)
+        pose_world[k] = np.array(obj.matrix_world) @ buf.reshape(-1, 4, 4).transpose(0, 2, 1)
+    contact = np.zeros((0, 4), bool)
+    if curves:
+        from quadwalk.blender.keys import bake_armature_keys
+
+        contact = bake_armature_keys(
+            names,
+            [b.parent.name if b.parent else None for b in bones],
+            np.array([np.array(b.matrix_local) for b in bones]),
+            graph,
+            speed=float(speed),
+            gait=gait,
+            fps=float(fps),
+            laps=float(laps),
+        ).contact
+    np.savez(
+        out,
+        result=np.array(sorted(result)),
+        report=np.array(reports[-1] if reports else ""),
+        actions=np.array([a.name for a in bpy.data.actions]),
+        curves=np.array([f"{c.data_path}[{c.array_index}]" for c in curves]),
+        keys=np.array([len(c.keyframe_points) for c in curves], dtype=int),
+        names=np.array(names),
+        rest_world=rest_world,
+        tails_rest=np.array([W[:3, :3] @ np.array(b.tail_local) + W[:3, 3] for b in bones]),
+        frames=frames,
+        pose_world=pose_world,
+        contact=contact,
+    )
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:10])
