@@ -120,16 +120,16 @@ class QUADWALK_OT_bake(bpy.types.Operator):  # noqa: N801 (Blender's naming rule
         return {"FINISHED"}
 
 
-def _fcurves(action, ob):
-    """The F-curve collection of ``action`` for ``ob``: a slot's channel bag on
-    Blender 4.4+ (layered actions), the action itself before."""
+def _curve_maker(action, ob):
+    """``new(data_path, index, group)`` making F-curves of ``action`` for ``ob``: in a
+    slot's channel bag on Blender 4.4+ (layered actions), on the action before."""
     if hasattr(action, "slots") and hasattr(action, "layers"):
         slot = action.slots.new(id_type="OBJECT", name=ob.name)
         ob.animation_data.action_slot = slot
-        layer = action.layers.new("quadwalk")
-        strip = layer.strips.new(type="KEYFRAME")
-        return strip.channelbag(slot, ensure=True).fcurves
-    return action.fcurves
+        strip = action.layers.new("quadwalk").strips.new(type="KEYFRAME")
+        curves = strip.channelbag(slot, ensure=True).fcurves
+        return lambda path, index, group: curves.new(path, index=index, group_name=group)
+    return lambda path, index, group: action.fcurves.new(path, index=index, action_group=group)
 
 
 def write_action(ob, baked, name: str, scene):
@@ -142,11 +142,11 @@ def write_action(ob, baked, name: str, scene):
     ob.animation_data_create()
     action = bpy.data.actions.new(name)
     ob.animation_data.action = action
-    curves = _fcurves(action, ob)
+    new_curve = _curve_maker(action, ob)
     linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
     frames = np.arange(baked.frames, dtype=np.float64)
     for bone, path, index, values in baked.channels():
-        fc = curves.new(f'pose.bones["{bone}"].{path}', index=index, action_group=bone)
+        fc = new_curve(f'pose.bones["{bone}"].{path}', index, bone)
         fc.keyframe_points.add(baked.frames)
         co = np.empty((baked.frames, 2), dtype=np.float32)
         co[:, 0] = frames
