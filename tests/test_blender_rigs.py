@@ -1,9 +1,10 @@
 """Rigs built in Blender, driven by quadwalk, checked by Blender's own evaluation.
 
 The rigs (tests/blender_scripts/build_rig.py): Rigify's wolf meta-rig with
-Rigify names, and Rigify's horse meta-rig renamed to ``_l``/``_r``, each
-skinned to a metaball mesh with Blender's automatic weights and exported by
-Blender's glTF exporter; and the wolf without its right foreleg.
+Rigify names, Rigify's horse meta-rig renamed to ``_l``/``_r`` and a
+dachshund built bone by bone with ``Left``/``Right`` names, each skinned to a
+metaball mesh with Blender's automatic weights and exported by Blender's glTF
+exporter; and the wolf without its right foreleg.
 """
 
 from __future__ import annotations
@@ -43,11 +44,22 @@ def test_the_rigs_differ_in_proportions_and_names(rigs: dict[str, BuiltRig]) -> 
     wolf_leg = wolf.heads[wolf.names.index("thigh.L")][2]
     horse_leg = horse.heads[horse.names.index("thigh_l")][2]
     assert horse_leg / wolf_leg > 1.7
+    dachshund = rigs["dachshund"]
+    assert {"LeftUpLeg", "RightToeBase", "LeftForeArm", "RightHand", "Tail2"} <= set(
+        dachshund.names
+    )
+    assert dachshund.height < 0.5 < wolf.height
+    # long and low: hip to shoulder over hip height
+    hip, shoulder = (dachshund.heads[dachshund.names.index(n)] for n in ("LeftUpLeg", "LeftArm"))
+    wolf_hip, wolf_shoulder = (
+        wolf.heads[wolf.names.index(n)] for n in ("thigh.L", "front_thigh.L")
+    )
+    assert abs(hip - shoulder)[1] / hip[2] > 1.5 > abs(wolf_hip - wolf_shoulder)[1] / wolf_hip[2]
     assert "front_thigh.R" not in rigs["wolf-three-legs"].names
     assert "front_thigh.L" in rigs["wolf-three-legs"].names
 
 
-@pytest.mark.parametrize("kind", ["wolf", "horse"])
+@pytest.mark.parametrize("kind", ["wolf", "horse", "dachshund"])
 def test_blender_reads_the_exported_rig_back_unchanged(
     rigs: dict[str, BuiltRig], kind: str, tmp_path: FilePath
 ) -> None:

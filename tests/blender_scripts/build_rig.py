@@ -9,10 +9,14 @@ KIND is one of
 
 - ``wolf``: Rigify's wolf meta-rig (``rigify.metarigs.Animals.wolf``), Rigify
   names (``thigh.L``, ``front_shin.R``, ``spine.004``, ...), digitigrade legs
-  of four segments, 0.8 m at the withers;
+  of four segments, hips 0.74 m high;
 - ``horse``: Rigify's horse meta-rig renamed to the ``_l``/``_r`` convention
   (``thigh_l``, ``forearm_r``, ``spine_003``), unguligrade legs of five
-  segments, 1.4 m at the withers;
+  segments, hips 1.41 m high;
+- ``dachshund``: built bone by bone, ``Left``/``Right`` names in the style of
+  motion-capture skeletons (``LeftUpLeg``, ``RightForeArm``, ``Spine2``,
+  ``Tail1``), a long body on short legs (hips 0.26 m high, 0.55 m from hip
+  to shoulder), four-segment hind legs and three-segment forelegs;
 - ``wolf-three-legs``: the wolf without its right foreleg (``front_thigh.R``
   and every bone below it), for the missing-chain error.
 
@@ -55,7 +59,7 @@ _HEAD = ("face", "skull", "head", "jaw", "ear", "eye", "nose", "mane")
 
 def _typed_root(pb: bpy.types.PoseBone) -> bpy.types.PoseBone | None:
     """The nearest bone at or above pb that carries a Rigify rig type."""
-    while pb is not None and not pb.rigify_type:
+    while pb is not None and not getattr(pb, "rigify_type", ""):
         pb = pb.parent
     return pb
 
@@ -70,15 +74,21 @@ def _family(pb: bpy.types.PoseBone) -> str | None:
         return None
     if "breast" in low:
         return "feature"
-    if any(k in low for k in ("thigh", "shin", "foot", "toe", "arm", "leg", "hoof")):
+    if any(k in low for k in ("thigh", "shin", "foot", "toe", "arm", "leg", "hoof", "hand")):
         return "leg"
     root = _typed_root(pb)
     kind = root.rigify_type if root is not None else ""
+    if low == "head":
+        return "head"
     if kind == "spines.basic_tail":
         return "tail"
     if kind == "spines.super_head":
         connected = [c for c in pb.children if c.bone.use_connect]
         return "neck" if connected else "head"
+    if "tail" in low:
+        return "tail"
+    if "neck" in low:
+        return "neck"
     if any(h in low for h in _HEAD):
         return "feature"
     return "torso"
@@ -93,6 +103,52 @@ def _metarig(kind: str) -> bpy.types.Object:
     bpy.context.view_layer.objects.active = obj
     obj.select_set(True)
     mod.create(obj)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return obj
+
+
+#: The dachshund, bone by bone: name, parent, head, tail (Blender armature
+#: space: Z up, facing -Y, metres; left is +X). Left legs only: mirrored below.
+_DACHSHUND = (
+    ("Hips", None, (0, 0.28, 0.27), (0, 0.16, 0.28)),
+    ("Spine", "Hips", (0, 0.16, 0.28), (0, 0.02, 0.285)),
+    ("Spine1", "Spine", (0, 0.02, 0.285), (0, -0.12, 0.29)),
+    ("Spine2", "Spine1", (0, -0.12, 0.29), (0, -0.26, 0.30)),
+    ("Neck", "Spine2", (0, -0.26, 0.30), (0, -0.33, 0.38)),
+    ("Head", "Neck", (0, -0.33, 0.38), (0, -0.50, 0.36)),
+    ("Tail", "Hips", (0, 0.30, 0.27), (0, 0.40, 0.30)),
+    ("Tail1", "Tail", (0, 0.40, 0.30), (0, 0.50, 0.34)),
+    ("Tail2", "Tail1", (0, 0.50, 0.34), (0, 0.58, 0.38)),
+    ("LeftUpLeg", "Hips", (0.07, 0.27, 0.26), (0.07, 0.22, 0.15)),
+    ("LeftLeg", "LeftUpLeg", (0.07, 0.22, 0.15), (0.07, 0.27, 0.07)),
+    ("LeftFoot", "LeftLeg", (0.07, 0.27, 0.07), (0.07, 0.25, 0.015)),
+    ("LeftToeBase", "LeftFoot", (0.07, 0.25, 0.015), (0.07, 0.21, 0.0)),
+    ("LeftArm", "Spine2", (0.075, -0.27, 0.27), (0.075, -0.24, 0.13)),
+    ("LeftForeArm", "LeftArm", (0.075, -0.24, 0.13), (0.07, -0.26, 0.03)),
+    ("LeftHand", "LeftForeArm", (0.07, -0.26, 0.03), (0.07, -0.30, 0.0)),
+)
+
+
+def _dachshund() -> bpy.types.Object:
+    arm = bpy.data.armatures.new("dachshund")
+    obj = bpy.data.objects.new("dachshund", arm)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    bpy.ops.object.mode_set(mode="EDIT")
+    bones = list(_DACHSHUND)
+    for name, parent, head, tail in _DACHSHUND:
+        if name.startswith("Left"):
+            mirror = "Right" + name.removeprefix("Left")
+            up = "Right" + parent.removeprefix("Left") if parent.startswith("Left") else parent
+            bones.append((mirror, up, (-head[0], *head[1:]), (-tail[0], *tail[1:])))
+    eb = arm.edit_bones
+    for name, parent, head, tail in bones:
+        b = eb.new(name)
+        b.head, b.tail = head, tail
+        if parent is not None:
+            b.parent = eb[parent]
+            b.use_connect = (eb[parent].tail - b.head).length < 1e-6
     bpy.ops.object.mode_set(mode="OBJECT")
     return obj
 
@@ -170,8 +226,10 @@ def _quat_x_to(d: np.ndarray) -> tuple[float, float, float, float]:
 def build(kind: str, out_glb: str, out_json: str) -> None:
     t0 = time.perf_counter()
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    base = {"wolf": "wolf", "wolf-three-legs": "wolf", "horse": "horse"}[kind]
-    obj = _metarig(base)
+    if kind == "dachshund":
+        obj = _dachshund()
+    else:
+        obj = _metarig({"wolf": "wolf", "wolf-three-legs": "wolf", "horse": "horse"}[kind])
     if kind == "wolf-three-legs":
         _delete_chain(obj, "front_thigh.R")
     if kind == "horse":
@@ -179,7 +237,8 @@ def build(kind: str, out_glb: str, out_json: str) -> None:
     heads = np.array([b.head_local for b in obj.data.bones])
     tails = np.array([b.tail_local for b in obj.data.bones])
     height = float(np.concatenate([heads, tails])[:, 2].max())
-    mesh = _skin(obj, height)
+    # the capsules scale with the animal's build: the dachshund is long, not tall
+    mesh = _skin(obj, height * (2.2 if kind == "dachshund" else 1.0))
     groups = [g.name for g in mesh.vertex_groups]
     verts = np.array([v.co for v in mesh.data.vertices])
     bpy.ops.object.select_all(action="SELECT")
