@@ -15,7 +15,7 @@ KIND is one of
   segments, hips 1.41 m high;
 - ``dachshund``: built bone by bone, ``Left``/``Right`` names in the style of
   motion-capture skeletons (``LeftUpLeg``, ``RightForeArm``, ``Spine2``,
-  ``Tail1``), a long body on short legs (hips 0.26 m high, 0.55 m from hip
+  ``Tail1``), a long body on short legs (hips 0.23 m high, 0.55 m from hip
   to shoulder), four-segment hind legs and three-segment forelegs;
 - ``wolf-three-legs``: the wolf without its right foreleg (``front_thigh.R``
   and every bone below it), for the missing-chain error.
@@ -110,22 +110,22 @@ def _metarig(kind: str) -> bpy.types.Object:
 #: The dachshund, bone by bone: name, parent, head, tail (Blender armature
 #: space: Z up, facing -Y, metres; left is +X). Left legs only: mirrored below.
 _DACHSHUND = (
-    ("Hips", None, (0, 0.28, 0.27), (0, 0.16, 0.28)),
-    ("Spine", "Hips", (0, 0.16, 0.28), (0, 0.02, 0.285)),
-    ("Spine1", "Spine", (0, 0.02, 0.285), (0, -0.12, 0.29)),
-    ("Spine2", "Spine1", (0, -0.12, 0.29), (0, -0.26, 0.30)),
-    ("Neck", "Spine2", (0, -0.26, 0.30), (0, -0.33, 0.38)),
-    ("Head", "Neck", (0, -0.33, 0.38), (0, -0.50, 0.36)),
-    ("Tail", "Hips", (0, 0.30, 0.27), (0, 0.40, 0.30)),
-    ("Tail1", "Tail", (0, 0.40, 0.30), (0, 0.50, 0.34)),
-    ("Tail2", "Tail1", (0, 0.50, 0.34), (0, 0.58, 0.38)),
-    ("LeftUpLeg", "Hips", (0.07, 0.27, 0.26), (0.07, 0.22, 0.15)),
-    ("LeftLeg", "LeftUpLeg", (0.07, 0.22, 0.15), (0.07, 0.27, 0.07)),
-    ("LeftFoot", "LeftLeg", (0.07, 0.27, 0.07), (0.07, 0.25, 0.015)),
+    ("Hips", None, (0, 0.28, 0.24), (0, 0.16, 0.25)),
+    ("Spine", "Hips", (0, 0.16, 0.25), (0, 0.02, 0.255)),
+    ("Spine1", "Spine", (0, 0.02, 0.255), (0, -0.12, 0.26)),
+    ("Spine2", "Spine1", (0, -0.12, 0.26), (0, -0.26, 0.27)),
+    ("Neck", "Spine2", (0, -0.26, 0.27), (0, -0.33, 0.35)),
+    ("Head", "Neck", (0, -0.33, 0.35), (0, -0.50, 0.33)),
+    ("Tail", "Hips", (0, 0.30, 0.24), (0, 0.40, 0.27)),
+    ("Tail1", "Tail", (0, 0.40, 0.27), (0, 0.50, 0.31)),
+    ("Tail2", "Tail1", (0, 0.50, 0.31), (0, 0.58, 0.35)),
+    ("LeftUpLeg", "Hips", (0.07, 0.27, 0.23), (0.07, 0.20, 0.14)),
+    ("LeftLeg", "LeftUpLeg", (0.07, 0.20, 0.14), (0.07, 0.27, 0.065)),
+    ("LeftFoot", "LeftLeg", (0.07, 0.27, 0.065), (0.07, 0.25, 0.015)),
     ("LeftToeBase", "LeftFoot", (0.07, 0.25, 0.015), (0.07, 0.21, 0.0)),
-    ("LeftArm", "Spine2", (0.075, -0.27, 0.27), (0.075, -0.24, 0.13)),
-    ("LeftForeArm", "LeftArm", (0.075, -0.24, 0.13), (0.07, -0.26, 0.03)),
-    ("LeftHand", "LeftForeArm", (0.07, -0.26, 0.03), (0.07, -0.30, 0.0)),
+    ("LeftArm", "Spine2", (0.075, -0.27, 0.24), (0.075, -0.22, 0.13)),
+    ("LeftForeArm", "LeftArm", (0.075, -0.22, 0.13), (0.07, -0.26, 0.035)),
+    ("LeftHand", "LeftForeArm", (0.07, -0.26, 0.035), (0.07, -0.30, 0.0)),
 )
 
 

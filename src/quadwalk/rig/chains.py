@@ -41,6 +41,7 @@ LEG_NAMES = {"LF": "left fore", "RF": "right fore", "LH": "left hind", "RH": "ri
 _FORE = (
     "front", "fore", "arm", "hand", "shoulder", "scapula", "humerus", "radius", "ulna",
     "elbow", "carpus", "carpal", "wrist", "clavicle", "f_toe", "f_foot", "f_leg", "f_paw",
+    "f_hoof",  # (rigblender) Rigify horse
 )  # fmt: skip
 _HIND = (
     "hind", "back", "rear", "thigh", "shin", "femur", "tibia", "fibula", "knee", "stifle",
@@ -153,8 +154,15 @@ def split_name(name: str) -> tuple[str | None, str]:
     return side, re.sub(r"[.\- ]", "_", s)
 
 
+# (rigblender) Words that hold a shorter keyword they do not mean: "forearm" and
+# "rear" are not an "ear", a "forehead" is no fore leg (Rigify's wolf, horse).
+_COMPOUNDS = (("forearm", "fore_arm"), ("rear", "hind"), ("forehead", "head"))
+
+
 def leg_kind(base: str) -> str | None:
     """``"F"``, ``"H"`` or None for a bone's base name."""
+    for whole, meant in _COMPOUNDS:
+        base = base.replace(whole, meant)
     if any(k in base for k in _NOT_LEG):
         return None
     if any(k in base for k in _FORE):
