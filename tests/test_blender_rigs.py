@@ -10,14 +10,31 @@ exporter; and the wolf without its right foreleg.
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
 from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from blender_tools import RIG_KINDS, BuiltRig, build_rig, evaluate_glb, require_bpy
+from blender_tools import (
+    RIG_KINDS,
+    ROOT,
+    BuiltRig,
+    Evaluated,
+    build_rig,
+    evaluate_glb,
+    require_bpy,
+)
 from gltf_tools import ensure_node_modules, run_node
+from quadwalk.animation import Animation, load_animation
+from quadwalk.cli import main
+from quadwalk.path import build_path, load_path_graph
+from quadwalk.rig import find_chains, read_rig
 
 
 @pytest.fixture(scope="session")
@@ -83,3 +100,163 @@ def test_khronos_validator_accepts_the_test_rigs(
     report = run_node("validate.mjs", str(rigs[kind].glb))
     assert report["issues"]["numErrors"] == 0, json.dumps(report["issues"]["messages"][:10])
     assert report["info"]["hasSkins"] and report["info"]["animationCount"] == 0
+
+
+# --- the rigs driven round Fig. 2 (arcs and lines), read back by Blender -------------------
+
+FIG2 = ROOT / "examples" / "fig2.json"
+FPS, LAPS = 30.0, 0.3
+#: Speed per rig, m/s: each under its own fastest walk (rigs plan for their proportions).
+SPEED = {"wolf": 0.6, "horse": 0.5, "dachshund": 0.5}
+#: Blender's world to glTF's: (x, y, z) -> (x, z, -y).
+BLENDER_TO_GLTF = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class Driven:
+    """A rig walked by ``quadwalk walk --rig`` and its output evaluated in Blender.
+
+    ``feet`` and ``tops`` are the leg chains' last and first bones (LF RF LH RH);
+    ``to_world`` (3, 3) turns Blender's world into quadwalk's (the rig's file
+    frame, glTF, made to face +x); ``anim`` is the same walk written as .npz.
+    """
+
+    built: BuiltRig
+    glb: FilePath
+    ev: Evaluated
+    anim: Animation
+    feet: tuple[str, ...]
+    tops: tuple[str, ...]
+    to_world: np.ndarray
+    seconds: float
+
+
+@pytest.fixture(scope="session")
+def driven(rigs: dict[str, BuiltRig], tmp_path_factory: pytest.TempPathFactory) -> dict:
+    out = {}
+    for kind, speed in SPEED.items():
+        d = tmp_path_factory.mktemp(f"driven-{kind}")
+        rig = rigs[kind]
+        t0 = time.perf_counter()
+        for suffix in ("glb", "npz"):
+            args = ["walk", str(FIG2), "--rig", str(rig.glb), "-o", str(d / f"out.{suffix}")]
+            opts = ["--speed", str(speed), "--gait", "walk", "--fps", str(FPS), "--laps", str(LAPS)]
+            assert main(args + opts) == 0
+        seconds = time.perf_counter() - t0
+        qrig = read_rig(rig.glb)
+        chains = find_chains(qrig)
+        feet = tuple(qrig.names[leg.foot] for leg in chains.legs)
+        tops = tuple(qrig.names[leg.top] for leg in chains.legs)
+        ev = evaluate_glb(d / "out.glb", d / "ev.npz", FPS, feet)
+        out[kind] = Driven(
+            built=rig,
+            glb=d / "out.glb",
+            ev=ev,
+            anim=load_animation(d / "out.npz"),
+            feet=feet,
+            tops=tops,
+            to_world=np.asarray(qrig.frame) @ BLENDER_TO_GLTF,
+            seconds=seconds,
+        )
+    return out
+
+
+def _runs(flags: np.ndarray) -> list[slice]:
+    """Maximal runs of True in a (F,) bool array."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], flags.astype(int), [0]])))
+    return [slice(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+@pytest.mark.parametrize("kind", list(SPEED))
+def test_stance_feet_do_not_slide_in_blenders_evaluation(driven: dict, kind: str) -> None:
+    d: Driven = driven[kind]
+    F = len(d.ev["frames"])
+    assert d.anim.contact.shape == (F, 4) and F == round(d.anim.time[-1] * FPS) + 1
+    worst = 0.0
+    for k, foot in enumerate(d.feet):
+        p = d.ev.head(foot)  # the contact point: the head of the leg's last bone
+        runs = [r for r in _runs(d.anim.contact[:, k]) if r.stop - r.start >= 2]
+        assert len(runs) >= 10, f"{kind} {foot}: {len(runs)} stance phases"
+        for r in runs:
+            worst = max(worst, float(np.linalg.norm(p[r] - p[r][0], axis=1).max()))
+        # between stances the foot swings: lifted and carried on
+        lift = p[~d.anim.contact[:, k], 2].max() - p[d.anim.contact[:, k], 2].max()
+        assert lift > 0.05 * d.built.height
+    assert worst <= 1e-3, f"{kind}: a stance foot slides {worst * 1e3:.3f} mm"
+
+
+@pytest.mark.parametrize("kind", list(SPEED))
+def test_blender_puts_the_feet_where_quadwalk_planned_them(driven: dict, kind: str) -> None:
+    d: Driven = driven[kind]
+    feet = np.stack([d.ev.head(f) for f in d.feet], axis=1) @ d.to_world.T
+    np.testing.assert_allclose(feet, d.anim.foot_position, atol=1e-4)
+
+
+@pytest.mark.parametrize("kind", list(SPEED))
+def test_the_body_follows_the_path_over_arcs_and_lines(driven: dict, kind: str) -> None:
+    d: Driven = driven[kind]
+    path = build_path(load_path_graph(FIG2))
+    # the body over the ground: the mean of the four leg roots (shoulders and hips)
+    body = np.mean([d.ev.head(t) for t in d.tops], axis=0) @ d.to_world.T
+    s, dist = path.nearest(body[:, :2])
+    assert dist.max() < 0.06, f"{kind}: the body strays {dist.max():.3f} m from the path"
+    # it walked the distance of the clip, over both arcs and lines
+    # (a closed path: the walk may start just before its end and go on over s = 0)
+    walked = np.ptp(np.unwrap(s, period=path.total_length))
+    assert walked == pytest.approx(SPEED[kind] * d.anim.time[-1], rel=0.05)
+    labels = {path.labels[i] for i in np.searchsorted(path.s0, s, side="right") - 1}
+    assert any(x.startswith("A") for x in labels) and any(x.startswith("L") for x in labels)
+
+
+@pytest.mark.parametrize("kind", list(SPEED))
+def test_meshes_and_bone_names_are_unchanged(driven: dict, kind: str, tmp_path: FilePath) -> None:
+    d: Driven = driven[kind]
+    before = evaluate_glb(d.built.glb, tmp_path / "in.npz", FPS)
+    assert d.ev.names == before.names == list(d.built.names)
+    np.testing.assert_array_equal(d.ev["parents"], before["parents"])
+    np.testing.assert_array_equal(d.ev["mesh_rest"], before["mesh_rest"])
+    np.testing.assert_array_equal(d.ev["mesh_faces"], before["mesh_faces"])
+    np.testing.assert_allclose(d.ev["rest_world"], before["rest_world"], atol=1e-6)
+    assert list(d.ev["actions"]) == ["quadwalk"]
+
+
+@pytest.mark.parametrize("kind", list(SPEED))
+def test_khronos_validator_accepts_the_driven_files(
+    driven: dict, kind: str, node_modules: FilePath
+) -> None:
+    report = run_node("validate.mjs", str(driven[kind].glb))
+    assert report["issues"]["numErrors"] == 0, json.dumps(report["issues"]["messages"][:10])
+    assert report["info"]["hasSkins"] and report["info"]["animationCount"] == 1
+
+
+def test_a_rig_without_a_leg_gets_one_line_and_no_file(
+    rigs: dict[str, BuiltRig], tmp_path: FilePath
+) -> None:
+    out = tmp_path / "out.glb"
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "quadwalk.cli",
+            "walk",
+            str(FIG2),
+            "--rig",
+            str(rigs["wolf-three-legs"].glb),
+            "-o",
+            str(out),
+            "--speed",
+            "0.6",
+            "--fps",
+            "30",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+    )
+    assert r.returncode == 2, r.stderr
+    err = r.stderr.strip()
+    assert err.count("\n") == 0 and err.startswith("quadwalk: error:")
+    assert "right fore" in err and "RF" in err and "shoulder.R" in err
+    assert list(tmp_path.iterdir()) == []
