@@ -78,6 +78,18 @@ class QuadwalkSettings(bpy.types.PropertyGroup):
     )
     fps: IntProperty(name="Frame rate", description="frames per second", default=30, min=1)
     laps: FloatProperty(name="Laps", description="laps of a closed graph", default=1.0, min=0.05)
+    forward: EnumProperty(
+        name="Faces",
+        description="the way the rig faces at rest, in armature space",
+        items=[
+            ("-y", "-Y", "Blender's front view (Rigify meta-rigs)"),
+            ("y", "+Y", ""),
+            ("x", "+X", ""),
+            ("-x", "-X", ""),
+            ("auto", "Auto", "tell from the legs: fore legs ahead of hind legs"),
+        ],
+        default="-y",
+    )
     action_name: StringProperty(name="Action", default="quadwalk")
 
 
@@ -107,6 +119,8 @@ class QUADWALK_OT_bake(bpy.types.Operator):  # noqa: N801 (Blender's naming rule
                 gait=s.gait,
                 fps=float(s.fps),
                 laps=s.laps,
+                forward=None if s.forward == "auto" else s.forward,
+                source=ob.name,
             )
         except Exception as e:  # the library's one-line input errors, missing modules
             self.report({"ERROR"}, str(e))
@@ -175,6 +189,7 @@ class QUADWALK_PT_panel(bpy.types.Panel):  # noqa: N801 (Blender's naming rule)
         col.prop(s, "gait")
         col.prop(s, "fps")
         col.prop(s, "laps")
+        col.prop(s, "forward")
         col.prop(s, "action_name")
         ob = context.active_object
         if ob is None or ob.type != "ARMATURE":

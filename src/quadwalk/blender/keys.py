@@ -1,17 +1,14 @@
-"""Blender pose keys from a driven rig: rest-relative quaternions and the root's location.
+"""The add-on's plan: a walk for a Blender armature's bones, as per-channel key arrays.
 
-No ``bpy`` here: the add-on hands in plain arrays read from the armature and
-gets back whole per-channel arrays to write with ``foreach_set``.
-
-Blender's pose convention. A pose bone's armature-space matrix is
-``P_parent · L_rest · B`` with ``L_rest = matrix_local_parent⁻¹ ·
-matrix_local`` (the rest pose relative to the parent, Blender's bones point
-along their local +Y) and ``B`` the bone's channels ``T(location) ·
-R(rotation_quaternion)``. A motion that gives each bone's local matrix ``L(t)``
-in the same parent frames is therefore keyed as ``B(t) = L_rest⁻¹ · L(t)``:
-``rotation_quaternion = q_rest⁻¹ q(t)`` and, for the root only (the others
-keep their rest offsets), ``location = R_rest⁻¹ (p(t) − p_rest)``. Blender
-quaternions are (w, x, y, z); quadwalk's are (x, y, z, w).
+No ``bpy`` here: the add-on hands in plain arrays read from the armature
+(names, parents, ``bone.matrix_local``) and gets back whole per-channel arrays
+to write with ``foreach_set``. The rig is built with
+:func:`quadwalk.rig.rig_from_rest_matrices` and driven with
+:func:`quadwalk.rig.drive`; :func:`quadwalk.rig.blender_pose` turns the motion
+into Blender's pose convention (a pose bone's armature-space matrix is
+``P_parent · matrix_local_parent⁻¹ · matrix_local · T(location) ·
+R(rotation_quaternion)``, so rotations are relative to the rest pose and only
+the root is translated). Blender quaternions are (w, x, y, z).
 """
 
 from __future__ import annotations
@@ -22,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from quadwalk.errors import InputError
 
@@ -34,7 +30,7 @@ class ArmatureKeys:
     Attributes
     ----------
     names : tuple of str, shape (B,)
-        Bone names, in the armature's order.
+        Bone names, parents before children (the armature's order may differ).
     rotation : array, shape (F, B, 4)
         Pose ``rotation_quaternion`` (w, x, y, z) relative to the rest pose,
         sign-continuous along frames.
@@ -74,62 +70,13 @@ class ArmatureKeys:
 
 
 def _continuous(q: NDArray) -> NDArray:
-    """Flip quaternions (F, B, 4) so consecutive frames are in the same hemisphere."""
+    """Flip quaternions (F, B, 4) so consecutive frames are in the same hemisphere
+    (Blender interpolates the components: q and -q between keys would swing)."""
     dots = np.sum(q[1:] * q[:-1], axis=-1)
     flips = np.cumprod(np.where(dots < 0.0, -1.0, 1.0), axis=0)
     out = q.copy()
     out[1:] *= flips[..., None]
     return out
-
-
-def pose_keys(
-    matrix_local: NDArray,
-    parents: NDArray,
-    local_rotation: NDArray,
-    root_translation: NDArray,
-    root: int,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Blender pose channels from a motion given in the armature's own bone frames.
-
-    Parameters
-    ----------
-    matrix_local : array, shape (B, 4, 4)
-        ``bone.matrix_local``: each bone's rest matrix in armature space.
-    parents : array, shape (B,)
-        Parent index of each bone, -1 for roots.
-    local_rotation : array, shape (F, B, 4)
-        Each bone's rotation relative to its parent's frame, (x, y, z, w),
-        in the frames ``matrix_local`` defines.
-    root_translation : array, shape (F, 3)
-        The root bone's head in armature space, metres.
-    root : int
-        The bone that carries ``root_translation``.
-
-    Returns
-    -------
-    rotation : array, shape (F, B, 4)
-        ``rotation_quaternion`` (w, x, y, z) of every pose bone.
-    location : array, shape (F, 3)
-        ``location`` of the root pose bone.
-    """
-    M = np.asarray(matrix_local, dtype=float)
-    parents = np.asarray(parents)
-    B = len(M)
-    rest = M.copy()
-    has = parents >= 0
-    rest[has] = np.linalg.solve(M[parents[has]], M[has])
-    R_rest = Rotation.from_matrix(rest[:, :3, :3])
-    q = np.asarray(local_rotation, dtype=float)
-    F = q.shape[0]
-    anim = Rotation.from_quat(q.reshape(-1, 4))
-    rest_inv = Rotation.from_quat(np.tile(R_rest.inv().as_quat(), (F, 1)))
-    pose = (rest_inv * anim).as_quat().reshape(F, B, 4)
-    wxyz = _continuous(np.roll(pose, 1, axis=-1))
-    # a positive w on the first frame: rest-like poses read (1, 0, 0, 0)
-    wxyz *= np.where(wxyz[:1, :, :1] < 0.0, -1.0, 1.0)
-    t = np.asarray(root_translation, dtype=float) - rest[root, :3, 3]
-    location = t @ rest[root, :3, :3]
-    return wxyz, location
 
 
 def bake_armature_keys(
@@ -142,6 +89,8 @@ def bake_armature_keys(
     gait: str,
     fps: float,
     laps: float = 1.0,
+    forward: str | None = "-y",
+    source: str = "armature",
 ) -> ArmatureKeys:
     """Plan a walk for a Blender armature and return its pose keys.
 
@@ -164,6 +113,12 @@ def bake_armature_keys(
         Frames per second.
     laps : float
         Laps of a closed graph.
+    forward : str or None
+        The way the rig faces in armature space: ``"-y"`` (Blender's and
+        Rigify's convention), ``"y"``, ``"x"``, ``"-x"``, or None to tell from
+        the legs (fore legs ahead of hind legs).
+    source : str
+        What messages call the rig (the armature object's name).
 
     Raises
     ------
@@ -172,25 +127,24 @@ def bake_armature_keys(
         the rig cannot walk at that speed, a bad file.
     """
     from quadwalk.path import load_path_graph
-    from quadwalk.rig import drive, find_chains, rig_from_rest_matrices
+    from quadwalk.rig import blender_pose, drive, find_chains, rig_from_rest_matrices
 
     index = {n: i for i, n in enumerate(names)}
     try:
         parent_idx = np.array([-1 if p is None else index[p] for p in parents])
     except KeyError as e:
-        raise InputError(f"armature: bone parent {e.args[0]!r} is not one of its bones") from None
-    rig = rig_from_rest_matrices(list(names), parent_idx, np.asarray(matrix_local), up="z")
+        raise InputError(f"{source}: bone parent {e.args[0]!r} is not one of its bones") from None
+    rig = rig_from_rest_matrices(
+        list(names), parent_idx, np.asarray(matrix_local), up="z", forward=forward, source=source
+    )
     chains = find_chains(rig)
     graph = load_path_graph(path_graph)
     motion = drive(rig, chains, graph, speed=speed, gait=gait, fps=fps, laps=laps)
-    root = int(np.flatnonzero(parent_idx < 0)[0])
-    rotation, location = pose_keys(
-        matrix_local, parent_idx, motion.local_rotation, motion.root_translation, root
-    )
+    rotation, location = blender_pose(motion)
     return ArmatureKeys(
-        names=tuple(names),
-        rotation=rotation,
-        root=root,
+        names=motion.rig.names,
+        rotation=_continuous(rotation),
+        root=int(np.flatnonzero(motion.rig.parents < 0)[0]),
         location=location,
         fps=float(fps),
         contact=np.asarray(motion.contact, dtype=bool),
