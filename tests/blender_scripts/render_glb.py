@@ -1,9 +1,9 @@
 """Render a .glb in headless Blender with the Workbench engine, for looking at rigs.
 
-    python tests/blender_scripts/render_glb.py IN.glb OUT.png [FRAME] [WxH] [PATH.npy]
+    python tests/blender_scripts/render_glb.py IN.glb OUT.png [FRAME] [WxH] [PATH.npy] [VX,VY,VZ]
 
 The camera looks at the skinned meshes (evaluated at FRAME, default the clip's
-first) from the front left and above; the ground is a grey plane; PATH.npy
+first) from the direction VX,VY,VZ (default front left and above); the ground is a grey plane; PATH.npy
 (N, 2) ground points, Blender world metres, are drawn as a thin red line.
 """
 
@@ -34,7 +34,9 @@ def _path_curve(points: np.ndarray, z: float = 0.004) -> None:
     bpy.context.scene.collection.objects.link(ob)
 
 
-def render(src: str, out: str, frame: int | None, size: str, path: str | None) -> None:
+def render(
+    src: str, out: str, frame: int | None, size: str, path: str | None, view=(-0.9, -1.1, 0.6)
+) -> None:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     bpy.ops.import_scene.gltf(filepath=src)
     scene = bpy.context.scene
@@ -66,7 +68,7 @@ def render(src: str, out: str, frame: int | None, size: str, path: str | None) -
     cam_data = bpy.data.cameras.new("cam")
     cam = bpy.data.objects.new("cam", cam_data)
     scene.collection.objects.link(cam)
-    direction = Vector((-0.9, -1.1, 0.6)).normalized()
+    direction = Vector(view).normalized()
     cam.location = Vector(centre.tolist()) + direction * extent * 1.6
     cam.rotation_euler = (-direction).to_track_quat("-Z", "Y").to_euler()
     cam_data.lens = 40
@@ -93,4 +95,5 @@ if __name__ == "__main__":
         int(a[2]) if len(a) > 2 else None,
         a[3] if len(a) > 3 else "960x540",
         a[4] if len(a) > 4 else None,
+        tuple(float(v) for v in a[5].split(",")) if len(a) > 5 else (-0.9, -1.1, 0.6),
     )
