@@ -10,6 +10,9 @@ Blender's evaluation of the Action.
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import zipfile
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -128,3 +131,28 @@ def test_a_legacy_install_with_a_three_legged_armature_reports_and_bakes_nothing
     assert "\n" not in report.strip() and report.startswith("Error: wolf: ")
     assert "right fore leg (RF)" in report
     assert len(out["actions"]) == 0 and len(out["curves"]) == 0
+
+
+def test_blenders_extension_validator_accepts_the_zip(tmp_path: FilePath) -> None:
+    require_bpy()
+    scripts = subprocess.run(
+        [sys.executable, "-c", "import bpy; print(bpy.utils.system_resource('SCRIPTS'))"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    tool = FilePath(scripts) / "addons_core" / "bl_pkg" / "cli" / "blender_ext.py"
+    wheel = tmp_path / "pygltflib-1.16.3-py3-none-any.whl"
+    with zipfile.ZipFile(wheel, "w") as z:
+        z.writestr("pygltflib/__init__.py", "")
+    for zip_path in (
+        write_addon(tmp_path / "plain.zip"),
+        write_addon(tmp_path / "wheels.zip", [wheel]),
+    ):
+        r = subprocess.run(
+            [sys.executable, str(tool), "validate", str(zip_path)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert r.returncode == 0 and "Success" in r.stdout, r.stdout + r.stderr
