@@ -21,12 +21,13 @@ from quadwalk.rig import (
     find_chains,
     read_rig,
     rig_from_rest_matrices,
+    world_transforms,
     write_gltf_clip,
 )
 from quadwalk.rig.chains import split_name
 from quadwalk.rig.skeleton import frame_rotation
 from quadwalk.walkspec import ReachError
-from rig_fixtures import build_rig, cat_bones, horse_bones, rigify_bones
+from rig_fixtures import build_rig, cat_bones, horse_bones, rigify_metarig
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG2 = ROOT / "examples" / "fig2.json"
@@ -231,23 +232,61 @@ def test_rig_map_overrides(driven: dict) -> None:
 def test_too_fast_refused_with_the_rigs_limit(driven: dict) -> None:
     _, _, rig, chains, _ = driven["cat"]
     graph = quadwalk.load_path_graph(FIG2)
-    with pytest.raises(ReachError, match=r"its fastest walk is 0\.\d+ m/s") as e:
-        drive(rig, chains, graph, speed=1.0, gait="walk", fps=30)
+    with pytest.raises(ReachError, match=r"its fastest walk is 1\.\d+ m/s") as e:
+        drive(rig, chains, graph, speed=1.6, gait="walk", fps=30)
     assert "\n" not in str(e.value)
 
 
-def test_rigify_metarig_names(tmp_path: Path) -> None:
-    src = build_rig(tmp_path / "rigify.glb", rigify_bones(), "+x")
+RIGIFY = {
+    # meta-rig: (speed m/s, fore leg, hind leg, spine, neck, tail[0])
+    "Basic/basic_quadruped": (
+        1.0,
+        ["shoulder.L", "front_thigh.L", "front_shin.L", "front_foot.L", "front_toe.L"],
+        ["thigh.L", "shin.L", "foot.L", "toe.L"],
+        ["spine.005", "spine.006", "spine.007", "spine.008"],
+        ["spine.009", "spine.010", "spine.011"],
+        "spine.003",
+    ),
+    "Animals/wolf": (
+        1.0,
+        ["shoulder.L", "front_thigh.L", "front_shin.L", "front_foot.L", "front_toe.L"],
+        ["thigh.L", "shin.L", "foot.L", "toe.L"],
+        ["spine.005", "spine.006", "spine.007", "spine.008"],
+        ["spine.009", "spine.010", "spine.011", "face"],
+        "spine.003",
+    ),
+    "Animals/horse": (
+        1.2,
+        ["shoulder.L", "upper_arm.L", "forearm.L", "forefoot.L", "f_toe.L", "f_hoof.L"],
+        ["thigh.L", "lower_leg.L", "hind_foot.L", "r_toe.L", "r_hoof.L"],
+        ["spine.002", "spine.003", "spine.004", "spine.005"],
+        ["spine.006", "neck.001", "neck.002", "neck.003", "neck.004", "head"],
+        "tail.001",
+    ),
+    "Animals/cat": (
+        0.5,
+        ["shoulder.L", "upper_arm.L", "forearm.L", "hand.L", "f_toe.L"],
+        ["thigh.L", "shin.L", "foot.L", "r_toe.L"],
+        ["spine", "spine.001", "spine.002", "spine.003"],
+        ["spine.004", "spine.005", "spine.006", "face"],
+        "tail.001",
+    ),
+}
+
+
+@pytest.mark.parametrize("metarig", list(RIGIFY))
+def test_rigify_metarigs(tmp_path: Path, metarig: str) -> None:
+    """Rigify's own quadruped meta-rigs (bone names and rest heads from the scripts in
+    the bpy wheel; palms, fingers and face bones included) map by name and walk."""
+    speed, fore, hind, spine, neck, tail = RIGIFY[metarig]
+    src = build_rig(tmp_path / "rigify.glb", rigify_metarig(metarig), "+z")
     rig = read_rig(src)
     chains = find_chains(rig)
     named = chains.named(rig)
-    assert named["LF"] == ["shoulder.L", "front_thigh.L", "front_shin.L", "front_foot.L",
-                           "front_toe.L"]  # fmt: skip
-    assert named["RH"] == ["thigh.R", "shin.R", "foot.R", "toe.R"]
-    assert named["spine"] == ["spine.005", "spine.006", "spine.007", "spine.008"]
-    assert named["neck"] == ["spine.009", "spine.010", "spine.011"]
-    assert named["tail"] == ["spine.003", "spine.002", "spine.001", "spine"]
-    motion = drive(rig, chains, quadwalk.load_path_graph(FIG2), speed=0.6, gait="walk", fps=30)
+    assert named["LF"] == fore and named["RF"] == [n[:-1] + "R" for n in fore]
+    assert named["LH"] == hind and named["RH"] == [n[:-1] + "R" for n in hind]
+    assert named["spine"] == spine and named["neck"] == neck and named["tail"][0] == tail
+    motion = drive(rig, chains, quadwalk.load_path_graph(FIG2), speed=speed, gait="walk", fps=20)
     dst = tmp_path / "rigify_walk.glb"
     write_gltf_clip(src, motion, dst)
     names, P = file_fk(dst)
@@ -283,3 +322,28 @@ def test_blender_rest_matrices_and_pose(driven: dict) -> None:
         pose[:, b] = (rel if p < 0 else pose[:, p] @ rel) @ basis[:, b]
     feet = pose[:, [leg.foot for leg in chains.legs]][..., :3, 3] @ Rb.T
     assert np.abs(feet - motion.foot_world).max() < 1e-6
+
+
+def test_lean_leading_head_and_joint_limits_on_a_circle(driven: dict) -> None:
+    """On a steady left circle: every spine bone rolls by eq. 5, the head turns ahead of
+    the chest and the chest ahead of the pelvis, and every leg folds within its limits."""
+    from quadwalk.rig.drive import FOLD_MIN
+    from quadwalk.rig.limits import circle_path
+
+    _, _, rig, chains, _ = driven["cat"]
+    R, V = 2.0, 0.6
+    motion = drive(rig, chains, circle_path(R), speed=V, gait="walk", fps=30, laps=2)
+    W = world_transforms(rig, motion.local_rotation, motion.root_translation)
+    R0 = rig.rest_world[:, :3, :3]
+    turn = W[..., :3, :3] @ np.swapaxes(R0, -1, -2)[None]  # each bone's world turn since rest
+    ypr = Rotation.from_matrix(turn.reshape(-1, 3, 3)).as_euler("ZYX").reshape(*turn.shape[:2], 3)
+    late = slice(len(motion.time) // 2, None)  # the second lap: steady
+    lean = np.arctan(V**2 / (R * 9.81))  # eq. 5, g as quadwalk.constants.G
+    for b in chains.spine:
+        np.testing.assert_allclose(ypr[late, b, 2], lean, atol=2e-3)
+    yaw = np.unwrap(ypr[:, :, 0], axis=0)
+    pelvis, chest, head = chains.spine[0], chains.spine[-1], chains.neck[-1]
+    assert np.all(yaw[late, chest] - yaw[late, pelvis] > 0.05)
+    assert np.all(yaw[late, head] - yaw[late, chest] > 0.02)
+    for i, m in enumerate(motion.geometry.legs):
+        assert FOLD_MIN <= motion.fold[:, i].min() and motion.fold[:, i].max() <= m.fold_max
