@@ -1,10 +1,11 @@
 """Render a .glb in headless Blender with the Workbench engine, for looking at rigs.
 
-    python tests/blender_scripts/render_glb.py IN.glb OUT.png [FRAME] [WxH] [PATH.npy] [VX,VY,VZ]
+    python tests/blender_scripts/render_glb.py IN.glb OUT.png [FRAME] [WxH] [PATH.npy] [VIEW]
 
 The camera looks at the skinned meshes (evaluated at FRAME, default the clip's
-first) from the direction VX,VY,VZ (default front left and above); the ground is a grey plane; PATH.npy
-(N, 2) ground points, Blender world metres, are drawn as a thin red line.
+first) from the direction VIEW = ``VX,VY,VZ`` (default front left and above);
+the ground is a grey plane; PATH.npy (N, 2) ground points, Blender world
+metres, are drawn as a thin red line. OUT.png must be an absolute path.
 """
 
 from __future__ import annotations
