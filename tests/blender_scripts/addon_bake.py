@@ -11,7 +11,8 @@ user's own Blender. KIND is ``wolf`` (Rigify's wolf meta-rig) or
 the armature, fills the panel's settings and runs ``quadwalk.bake_walk``, then
 writes (Blender world, Z up, metres):
 
-- ``result`` the operator's result, ``report`` its last message;
+- ``result`` the operator's result, ``report`` its last message, ``seconds``
+  how long it took;
 - ``actions`` the Action names, ``curves`` (C,) the F-curve data paths with
   their array index (``path[index]``), ``keys`` (C,) keys per curve;
 - ``names`` (B,), ``rest_world`` (B, 4, 4), ``tails_rest`` (B, 3);
@@ -26,6 +27,7 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+import time
 
 import bpy
 import numpy as np
@@ -78,10 +80,12 @@ def main(zip_path, mode, graph, out, kind, speed, gait, fps, laps) -> None:
     s = bpy.context.scene.quadwalk
     s.path, s.speed, s.gait, s.fps, s.laps = graph, float(speed), gait, int(fps), float(laps)
     reports = []
+    t0 = time.perf_counter()
     try:
         result = bpy.ops.quadwalk.bake_walk()
     except RuntimeError as e:  # an operator that reports ERROR raises in background mode
         result, reports = {"CANCELLED"}, [str(e)]
+    seconds = time.perf_counter() - t0
     curves = _curves(obj)
     bones = obj.data.bones
     names = [b.name for b in bones]
@@ -122,6 +126,7 @@ def main(zip_path, mode, graph, out, kind, speed, gait, fps, laps) -> None:
         frames=frames,
         pose_world=pose_world,
         contact=contact,
+        seconds=seconds,
     )
 
 
