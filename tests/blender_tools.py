@@ -22,6 +22,7 @@ import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path as FilePath
+from typing import Any
 
 import numpy as np
 
@@ -92,6 +93,11 @@ def _script_hash() -> str:
     h = hashlib.sha256()
     h.update((SCRIPTS / "build_rig.py").read_bytes())
     return h.hexdigest()[:12]
+
+
+def session_rig_dir(tmp_path_factory: Any) -> FilePath:
+    """One folder of built rigs per test session, shared by the test modules."""
+    return FilePath(tmp_path_factory.getbasetemp()) / "blender-rigs"
 
 
 def build_rig(kind: str, directory: FilePath) -> BuiltRig:

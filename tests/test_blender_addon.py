@@ -18,21 +18,17 @@ from pathlib import Path as FilePath
 import numpy as np
 import pytest
 
-from blender_tools import ROOT, require_bpy, run_blender
+from blender_tools import ROOT, build_rig, require_bpy, run_blender, session_rig_dir
 from quadwalk.blender import write_addon
 from quadwalk.path import build_path, load_path_graph
 from quadwalk.rig.skeleton import frame_rotation
 
 FIG2 = ROOT / "examples" / "fig2.json"
-SPEED, GAIT, FPS, LAPS = 0.6, "walk", 30, 0.25
+GAIT, FPS, LAPS = "walk", 30, 0.25
 
-#: The wolf meta-rig's leg chains, top to bottom, LF RF LH RH.
-LEGS = (
-    ("front_thigh.L", "front_shin.L", "front_foot.L", "front_toe.L"),
-    ("front_thigh.R", "front_shin.R", "front_foot.R", "front_toe.R"),
-    ("thigh.L", "shin.L", "foot.L", "toe.L"),
-    ("thigh.R", "shin.R", "foot.R", "toe.R"),
-)
+#: (install mode, armature, speed m/s): Rigify's wolf meta-rig made in Blender, and the
+#: dachshund test rig as Blender's glTF importer brings it in (its bones re-oriented).
+CASES = {"wolf": ("extension", "wolf", 0.6), "dachshund": ("legacy", "dachshund", 0.5)}
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +37,9 @@ def addon_zip(tmp_path_factory: pytest.TempPathFactory) -> FilePath:
     return write_addon(tmp_path_factory.mktemp("addon") / "quadwalk_blender.zip")
 
 
-def _bake(zip_path: FilePath, tmp: FilePath, mode: str, kind: str) -> dict[str, np.ndarray]:
+def _bake(
+    zip_path: FilePath, tmp: FilePath, mode: str, kind: str, speed: float
+) -> dict[str, np.ndarray]:
     user = tmp / "blender-user"
     user.mkdir()
     out = tmp / "baked.npz"
@@ -49,7 +47,7 @@ def _bake(zip_path: FilePath, tmp: FilePath, mode: str, kind: str) -> dict[str, 
     os.environ["BLENDER_USER_RESOURCES"] = str(user)
     try:
         run_blender(
-            "addon_bake.py", zip_path, mode, FIG2, out, kind, SPEED, GAIT, FPS, LAPS, timeout=600
+            "addon_bake.py", zip_path, mode, FIG2, out, kind, speed, GAIT, FPS, LAPS, timeout=600
         )
     finally:
         if old is None:
@@ -60,15 +58,37 @@ def _bake(zip_path: FilePath, tmp: FilePath, mode: str, kind: str) -> dict[str, 
         return {k: z[k] for k in z.files}
 
 
-@pytest.fixture(scope="module")
-def baked(addon_zip: FilePath, tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
-    return _bake(addon_zip, tmp_path_factory.mktemp("bake"), "extension", "wolf")
+@pytest.fixture(scope="module", params=list(CASES))
+def baked(
+    request: pytest.FixtureRequest, addon_zip: FilePath, tmp_path_factory: pytest.TempPathFactory
+) -> dict[str, np.ndarray]:
+    mode, kind, speed = CASES[request.param]
+    if kind != "wolf":
+        kind = str(build_rig(kind, session_rig_dir(tmp_path_factory)).glb)
+    out = _bake(addon_zip, tmp_path_factory.mktemp("bake"), mode, kind, speed)
+    out["speed"] = np.array(speed)
+    return out
 
 
 def _stance_runs(contact: np.ndarray) -> list[slice]:
     """Maximal runs of True in a (F,) bool array, as slices."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], contact.astype(int), [0]])))
     return [slice(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def _legs(baked: dict[str, np.ndarray]) -> list[list[str]]:
+    """Each leg's bones, top to foot, by the armature's parents (LF RF LH RH)."""
+    names = list(baked["names"])
+    parents = {}
+    for b, p in zip(names, baked["parents"], strict=True):
+        parents[b] = names[p] if p >= 0 else None
+    legs = []
+    for top, foot in zip(baked["tops"], baked["feet"], strict=True):
+        chain = [str(foot)]
+        while chain[-1] != top:
+            chain.append(parents[chain[-1]])
+        legs.append(chain[::-1])
+    return legs
 
 
 def test_the_operator_bakes_one_action_with_curves_for_every_leg_bone(
@@ -79,13 +99,17 @@ def test_the_operator_bakes_one_action_with_curves_for_every_leg_bone(
     curves = set(baked["curves"])
     F = len(baked["frames"])
     assert F > 2 * FPS
-    for leg in LEGS:
-        for bone in leg[:3]:
+    legs = _legs(baked)
+    assert all(len(leg) >= 3 for leg in legs)
+    for leg in legs:
+        for bone in leg[:-1]:  # the foot bone keeps its attitude: it may turn or not
             for i in range(4):
                 assert f'pose.bones["{bone}"].rotation_quaternion[{i}]' in curves
-    assert {f'pose.bones["spine.004"].location[{i}]' for i in range(3)} <= curves
+    root = str(baked["names"][list(baked["parents"]).index(-1)])
+    assert {f'pose.bones["{root}"].location[{i}]' for i in range(3)} <= curves
     # one key per frame on every curve, no frame-by-frame keyframe_insert leftovers
     assert set(baked["keys"]) == {F}
+    assert float(baked["seconds"]) < 120
 
 
 def test_stance_feet_stay_planted_in_blenders_evaluation(baked: dict[str, np.ndarray]) -> None:
@@ -94,38 +118,38 @@ def test_stance_feet_stay_planted_in_blenders_evaluation(baked: dict[str, np.nda
     F = len(baked["frames"])
     assert contact.shape == (F, 4)
     worst = []
-    for k, leg in enumerate(LEGS):
-        b = names.index(leg[-1])
+    for k, foot in enumerate(baked["feet"]):
         # the contact point (quadwalk.rig: the head of the leg's last bone) as Blender poses it
-        tip = baked["pose_world"][:, b, :3, 3]
+        tip = baked["pose_world"][:, names.index(foot), :3, 3]
         runs = [r for r in _stance_runs(contact[:, k]) if r.stop - r.start >= 3]
-        assert len(runs) >= 2, f"{leg[-1]}: {len(runs)} stance phases"
+        assert len(runs) >= 5, f"{foot}: {len(runs)} stance phases"
         for r in runs:
             seg = tip[r]
             worst.append(np.linalg.norm(seg - seg[0], axis=1).max())
         # and the foot moves between stances: a walk, not a stand
-        assert np.ptp(tip[:, :2], axis=0).max() > 0.5
+        assert np.ptp(tip[:, :2], axis=0).max() > 2.0
     assert max(worst) <= 1e-3, f"stance slide {max(worst) * 1e3:.3f} mm"
 
 
-def test_the_root_moves_along_the_path(baked: dict[str, np.ndarray]) -> None:
+def test_the_body_moves_along_the_path(baked: dict[str, np.ndarray]) -> None:
     names = list(baked["names"])
-    hips = [names.index(leg[0]) for leg in LEGS]
+    tops = [names.index(t) for t in baked["tops"]]
     # the body: the mean of the four leg roots (shoulder and hip joints), on the ground, in
     # quadwalk's world: the armature faces -Y (Blender's front view), the walk starts along +x
-    body = baked["pose_world"][:, hips][..., :3, 3].mean(axis=1) @ frame_rotation("z", "-y").T
+    body = baked["pose_world"][:, tops][..., :3, 3].mean(axis=1) @ frame_rotation("z", "-y").T
     path = build_path(load_path_graph(FIG2))
     s, dist = path.nearest(body[:, :2])
     assert dist.max() < 0.05, f"body off the path by {dist.max():.3f} m"
     walked = np.ptp(np.unwrap(s, period=path.total_length))
-    assert walked == pytest.approx(SPEED * (len(baked["frames"]) - 1) / FPS, rel=0.05)
+    speed = float(baked["speed"])
+    assert walked == pytest.approx(speed * (len(baked["frames"]) - 1) / FPS, rel=0.05)
 
 
 @pytest.mark.parametrize("mode", ["legacy"])
 def test_a_legacy_install_with_a_three_legged_armature_reports_and_bakes_nothing(
     addon_zip: FilePath, tmp_path: FilePath, mode: str
 ) -> None:
-    out = _bake(addon_zip, tmp_path, mode, "wolf-three-legs")
+    out = _bake(addon_zip, tmp_path, mode, "wolf-three-legs", 0.6)
     assert list(out["result"]) == ["CANCELLED"]
     report = str(out["report"])
     assert "\n" not in report.strip() and report.startswith("Error: wolf: ")

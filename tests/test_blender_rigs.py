@@ -29,6 +29,7 @@ from blender_tools import (
     build_rig,
     evaluate_glb,
     require_bpy,
+    session_rig_dir,
 )
 from gltf_tools import ensure_node_modules, run_node
 from quadwalk.animation import Animation, load_animation
@@ -40,7 +41,7 @@ from quadwalk.rig import find_chains, read_rig
 @pytest.fixture(scope="session")
 def rigs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, BuiltRig]:
     require_bpy()
-    d = tmp_path_factory.mktemp("rigs")
+    d = session_rig_dir(tmp_path_factory)
     return {k: build_rig(k, d) for k in RIG_KINDS}
 
 

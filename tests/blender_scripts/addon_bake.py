@@ -6,8 +6,10 @@
 MODE is ``extension`` (``extensions.package_install_files`` into the user
 repository) or ``legacy`` (``preferences.addon_install`` + ``addon_enable``).
 Set ``BLENDER_USER_RESOURCES`` to an empty folder so nothing lands in the
-user's own Blender. KIND is ``wolf`` (Rigify's wolf meta-rig) or
-``wolf-three-legs`` (without ``front_thigh.R`` and below). The script selects
+user's own Blender. KIND is ``wolf`` (Rigify's wolf meta-rig),
+``wolf-three-legs`` (without ``front_thigh.R`` and below) or a .glb file whose
+armature Blender's glTF importer brings in (bones re-oriented by the importer,
+as a user's would be). The script selects
 the armature, fills the panel's settings and runs ``quadwalk.bake_walk``, then
 writes (Blender world, Z up, metres):
 
@@ -15,11 +17,13 @@ writes (Blender world, Z up, metres):
   how long it took;
 - ``actions`` the Action names, ``curves`` (C,) the F-curve data paths with
   their array index (``path[index]``), ``keys`` (C,) keys per curve;
-- ``names`` (B,), ``rest_world`` (B, 4, 4), ``tails_rest`` (B, 3);
+- ``names`` (B,), ``parents`` (B,) index or -1, ``rest_world`` (B, 4, 4),
+  ``tails_rest`` (B, 3);
 - ``frames`` (F,) every frame 0..end; ``pose_world`` (F, B, 4, 4) every
   bone's world matrix as Blender evaluates the Action;
 - ``contact`` (F, 4) the planner's stance flags (LF, RF, LH, RH) for the same
-  request, from the library the add-on bundles.
+  request, from the library the add-on bundles; ``feet`` (4,) and ``tops`` (4,)
+  the legs' last and first bones as it finds them.
 """
 
 from __future__ import annotations
@@ -44,7 +48,15 @@ def _install(zip_path: str, mode: str) -> str:
     return "quadwalk_blender"
 
 
-def _metarig(kind: str) -> bpy.types.Object:
+def _armature(kind: str) -> bpy.types.Object:
+    if kind.endswith(".glb"):
+        bpy.ops.import_scene.gltf(filepath=os.path.abspath(kind))
+        obj = next(o for o in bpy.context.scene.objects if o.type == "ARMATURE")
+        for o in bpy.context.scene.objects:
+            o.select_set(False)
+        bpy.context.view_layer.objects.active = obj
+        obj.select_set(True)
+        return obj
     bpy.ops.preferences.addon_enable(module="rigify")
     mod = importlib.import_module("rigify.metarigs.Animals.wolf")
     arm = bpy.data.armatures.new("wolf")
@@ -76,7 +88,7 @@ def main(zip_path, mode, graph, out, kind, speed, gait, fps, laps) -> None:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     module = _install(os.path.abspath(zip_path), mode)
     assert module in bpy.context.preferences.addons, f"{module} not enabled"
-    obj = _metarig(kind)
+    obj = _armature(kind)
     s = bpy.context.scene.quadwalk
     s.path, s.speed, s.gait, s.fps, s.laps = graph, float(speed), gait, int(fps), float(laps)
     reports = []
@@ -100,19 +112,28 @@ def main(zip_path, mode, graph, out, kind, speed, gait, fps, laps) -> None:
         obj.pose.bones.foreach_get("matrix", buf)
         pose_world[k] = np.array(obj.matrix_world) @ buf.reshape(-1, 4, 4).transpose(0, 2, 1)
     contact = np.zeros((0, 4), bool)
+    feet = tops = []
     if curves:
         from quadwalk.blender.keys import bake_armature_keys
+        from quadwalk.rig import find_chains, rig_from_rest_matrices
 
+        parents = [b.parent.name if b.parent else None for b in bones]
+        local = np.array([np.array(b.matrix_local) for b in bones])
         contact = bake_armature_keys(
             names,
-            [b.parent.name if b.parent else None for b in bones],
-            np.array([np.array(b.matrix_local) for b in bones]),
+            parents,
+            local,
             graph,
             speed=float(speed),
             gait=gait,
             fps=float(fps),
             laps=float(laps),
         ).contact
+        index = [-1 if p is None else names.index(p) for p in parents]
+        rig = rig_from_rest_matrices(names, index, local, up="z", forward="-y")
+        legs = find_chains(rig).legs
+        feet = [rig.names[leg.foot] for leg in legs]
+        tops = [rig.names[leg.top] for leg in legs]
     np.savez(
         out,
         result=np.array(sorted(result)),
@@ -121,11 +142,14 @@ def main(zip_path, mode, graph, out, kind, speed, gait, fps, laps) -> None:
         curves=np.array([f"{c.data_path}[{c.array_index}]" for c in curves]),
         keys=np.array([len(c.keyframe_points) for c in curves], dtype=int),
         names=np.array(names),
+        parents=np.array([names.index(b.parent.name) if b.parent else -1 for b in bones]),
         rest_world=rest_world,
         tails_rest=np.array([W[:3, :3] @ np.array(b.tail_local) + W[:3, 3] for b in bones]),
         frames=frames,
         pose_world=pose_world,
         contact=contact,
+        feet=np.array(feet),
+        tops=np.array(tops),
         seconds=seconds,
     )
 
