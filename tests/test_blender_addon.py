@@ -120,12 +120,16 @@ def test_stance_feet_stay_planted_in_blenders_evaluation(baked: dict[str, np.nda
     worst = []
     for k, foot in enumerate(baked["feet"]):
         # the contact point (quadwalk.rig: the head of the leg's last bone) as Blender poses it
-        tip = baked["pose_world"][:, names.index(foot), :3, 3]
+        b = names.index(foot)
+        head = baked["pose_world"][:, b, :3, 3]
+        # and the bone's tail (the toe's tip on the ground), carried: M(f) · M_rest⁻¹ · p_rest
+        local = np.linalg.solve(baked["rest_world"][b], np.append(baked["tails_rest"][b], 1.0))
+        tip = (baked["pose_world"][:, b] @ local)[:, :3]
         runs = [r for r in _stance_runs(contact[:, k]) if r.stop - r.start >= 3]
         assert len(runs) >= 5, f"{foot}: {len(runs)} stance phases"
         for r in runs:
-            seg = tip[r]
-            worst.append(np.linalg.norm(seg - seg[0], axis=1).max())
+            for q in (head, tip):
+                worst.append(np.linalg.norm(q[r] - q[r][0], axis=1).max())
         # and the foot moves between stances: a walk, not a stand
         assert np.ptp(tip[:, :2], axis=0).max() > 2.0
     assert max(worst) <= 1e-3, f"stance slide {max(worst) * 1e3:.3f} mm"

@@ -176,10 +176,14 @@ def test_stance_feet_do_not_slide_in_blenders_evaluation(driven: dict, kind: str
     worst = 0.0
     for k, foot in enumerate(d.feet):
         p = d.ev.head(foot)  # the contact point: the head of the leg's last bone
+        # and the tip of that bone, the toe or hoof on the ground, carried by the bone
+        tip = d.ev.carried(foot, d.built.tail_of(foot))
+        assert tip[:, 2].min() < 0.01 < p[:, 2].min()  # the tip is the lower
         runs = [r for r in _runs(d.anim.contact[:, k]) if r.stop - r.start >= 2]
         assert len(runs) >= 10, f"{kind} {foot}: {len(runs)} stance phases"
         for r in runs:
-            worst = max(worst, float(np.linalg.norm(p[r] - p[r][0], axis=1).max()))
+            for q in (p, tip):
+                worst = max(worst, float(np.linalg.norm(q[r] - q[r][0], axis=1).max()))
         # between stances the foot swings: lifted and carried on
         lift = p[~d.anim.contact[:, k], 2].max() - p[d.anim.contact[:, k], 2].max()
         assert lift > 0.05 * d.built.height

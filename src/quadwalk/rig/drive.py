@@ -379,10 +379,10 @@ def _refuse(
 def leg_targets(
     rig: Rig, geo: RigGeometry, plan: Plan
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Foot contact targets (F, 4, 3) and foot bone yaw (F,) in quadwalk's world."""
+    """Foot contact targets (F, 4, 3) and foot bone yaw (F, 4) in quadwalk's world."""
     target = plan.feet.position.copy()
     target[..., 2] += geo.contact[:, 2]
-    return target, plan.heading
+    return target, held_foot_yaw(plan.heading, plan.feet.contact, plan.feet.swing)
 
 
 def pose(
@@ -473,7 +473,9 @@ def pose(
             p = int(rig.parents[b])
             if solve and b in leg_at:
                 i = leg_at[b]
-                _solve_into(rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw, want, fold)
+                _solve_into(
+                    rig, geo, i, p, Rw, Pw, R0, scale0, target[:, i], foot_yaw[:, i], want, fold
+                )
             if p < 0:
                 Pw[b] = root_pos
                 Rw[b] = want[b]
@@ -590,3 +592,33 @@ class LegReachError(Exception):
     def __init__(self, leg: int, frame: int, far: bool) -> None:
         super().__init__(leg, frame, far)
         self.leg, self.frame, self.far = leg, frame, far
+
+
+# (rigblender) The foot bone's yaw is held through each stance: a foot bone
+# turned with the body on an arc swings its tip (the toe or hoof on the ground)
+# about the contact point, 15-27 mm per stance on Fig. 2 for Rigify's wolf and
+# horse as Blender evaluates them.
+def held_foot_yaw(
+    heading: NDArray[np.float64], contact: NDArray[np.bool_], swing: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Each foot bone's yaw (F, 4), radians: constant in a stance, eased between stances.
+
+    A stance keeps the body's heading at its middle frame; a swing turns from
+    the last stance's yaw to the next one's with smoothstep of its progress
+    ``swing`` (F, 4); before the first and after the last stance the foot turns
+    with the body (``heading`` (F,), unwrapped).
+    """
+    F = len(heading)
+    out = np.empty((F, 4))
+    frames = np.arange(F)
+    ease = swing * swing * (3.0 - 2.0 * swing)
+    for leg in range(4):
+        c = contact[:, leg]
+        edges = np.flatnonzero(np.diff(np.concatenate([[False], c, [False]]).astype(np.int8)))
+        starts, ends = edges[::2], edges[1::2]
+        yaw = heading[(starts + ends - 1) // 2]
+        k = np.searchsorted(starts, frames, side="right") - 1  # the last stance begun
+        prev = np.where(k >= 0, yaw[np.maximum(k, 0)], heading)
+        nxt = np.where(k + 1 < len(yaw), yaw[np.minimum(k + 1, len(yaw) - 1)], heading)
+        out[:, leg] = np.where(c, prev, prev + ease[:, leg] * (nxt - prev))
+    return out
