@@ -18,8 +18,9 @@ footholds under its own feet, clearance in proportion; the planner of
   ratios, from plantigrade to unguligrade), found by bisection so that the
   foot reaches its target exactly; the chain then swings and abducts onto
   the target keeping its plane as upright as the body. The foot (last) bone
-  keeps its rest attitude, turned with the body, so its contact point — the
-  point that stands — is the IK target itself and never slides in stance.
+  keeps its rest attitude, turned with the body (its yaw held through each
+  stance, :func:`held_foot_yaw`), so its contact point — the point that
+  stands — is the IK target itself and never slides in stance, nor does its tip.
 
 A leg's bends stay between :data:`FOLD_MIN` and its ``fold_max`` times the
 rest bends (the rig's joint limits); a target beyond them is refused before
