@@ -31,7 +31,7 @@ from rig_fixtures import build_rig, cat_bones, horse_bones, rigify_metarig
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG2 = ROOT / "examples" / "fig2.json"
-SPEED = {"cat": 0.45, "horse": 0.5}
+SPEED = {"cat": 0.7, "horse": 0.8}
 
 
 @pytest.fixture(scope="module")
@@ -178,7 +178,12 @@ def test_body_follows_the_path(driven: dict, name: str) -> None:
     _src, dst, rig, chains, motion = driven[name]
     names, P = file_fk(dst)
     spine = [names.index(rig.names[b]) for b in chains.spine]
-    ground = (P[:, spine] @ rig.frame.T)[..., :2]  # quadwalk world, z up
+    q = P[:, spine] @ rig.frame.T  # quadwalk world, z up
+    # The body leans (eq. 5) about the ground line under it: follow each spine bone
+    # down its leaned up axis, Rz(heading) Rx(lean) e_z, to the ground.
+    h, lean = motion.plan.heading, motion.plan.lean
+    up = np.stack([np.sin(h) * np.sin(lean), -np.cos(h) * np.sin(lean), np.cos(lean)], -1)
+    ground = q[..., :2] - (q[..., 2] / up[:, None, 2])[..., None] * up[:, None, :2]
     path = motion.plan.path
     pts = path.evaluate(np.arange(0.0, path.total_length, 0.005)).position
     off, _ = cKDTree(pts).query(ground.reshape(-1, 2))
@@ -292,6 +297,12 @@ def test_rigify_metarigs(tmp_path: Path, metarig: str) -> None:
     names, P = file_fk(dst)
     feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
     assert stance_slide(P[:, feet], motion.contact) <= 1e-3
+    # The whole foot stands: every bone below it (toes, the wolf's digits) too.
+    for k, leg in enumerate(chains.legs):
+        below = [b for b in range(len(rig)) if leg.foot in rig.ancestors(b)]
+        for b in below:
+            slide = stance_slide(P[:, [names.index(rig.names[b])]], motion.contact[:, [k]])
+            assert slide <= 1e-3, rig.names[b]
 
 
 def test_blender_rest_matrices_and_pose(driven: dict) -> None:
@@ -347,3 +358,29 @@ def test_lean_leading_head_and_joint_limits_on_a_circle(driven: dict) -> None:
     assert np.all(yaw[late, head] - yaw[late, chest] > 0.02)
     for i, m in enumerate(motion.geometry.legs):
         assert FOLD_MIN <= motion.fold[:, i].min() and motion.fold[:, i].max() <= m.fold_max
+
+
+def test_budget_counts_the_rigs_bones(driven: dict) -> None:
+    """A long walk of a many-boned rig is refused by the memory budget before posing."""
+    from quadwalk.budget import Budget, BudgetError
+
+    _, _, rig, chains, _ = driven["cat"]
+    graph = quadwalk.load_path_graph(FIG2)
+    small = Budget(1e7, 2e8, "")  # 200 MB
+    drive(rig, chains, graph, speed=0.45, gait="walk", fps=30, budget=small)
+    with pytest.raises(BudgetError, match="the budget is"):
+        drive(rig, chains, graph, speed=0.45, gait="walk", fps=30, laps=8, budget=small)
+
+
+def test_gait_changes_keep_feet_planted(driven: dict) -> None:
+    """Speeding up along a line, gait auto: walk, trot and canter (Froude-scaled by the cat's
+    hip height), stance feet still exactly still through every change."""
+    from quadwalk.rig.limits import line_path
+
+    _, _, rig, chains, _ = driven["cat"]
+    motion = drive(rig, chains, line_path(30.0), speed=[(0, 0.5), (8, 1.5), (20, 2.4)], fps=60)
+    assert motion.plan.timeline.track.names == ("walk", "trot", "canter")
+    W = world_transforms(rig, motion.local_rotation, motion.root_translation)
+    feet = W[:, [leg.foot for leg in chains.legs]][..., :3, 3]
+    assert stance_slide(feet, motion.contact) < 1e-6
+    assert np.abs(feet - motion.foot_world).max() < 1e-6

@@ -79,6 +79,16 @@ def test_npz_and_bvh_of_the_rigs_bones(
     text = bvh.read_text()
     assert "ROOT pelvis" in text and "JOINT L_hind_paw" in text
     assert f"Frames: {anim.n_frames}" in text
+    # An independent BVH reader puts the rig's feet where the plan put them.
+    import bvhio
+
+    root = bvhio.readAsHierarchy(str(bvh))
+    joints = {j.Name: j for j, _, _ in root.layout()}
+    for f in (0, anim.n_frames // 3, anim.n_frames - 1):
+        root.loadPose(f, recursive=True)
+        for k, leg in enumerate(chains.legs):
+            got = np.array(joints[rig.names[leg.foot]].PositionWorld)
+            assert np.abs(got - anim.foot_position[f, k]).max() < 1e-3
 
 
 def test_missing_leg_refused_in_one_line(
@@ -120,8 +130,62 @@ def test_rig_map_by_hand(capsys: pytest.CaptureFixture[str], cat: Path, tmp_path
     t1, t3 = names.index("tail1"), names.index("tail3")
     d = np.linalg.norm(P[:, t3] - P[:, t1], axis=1)
     assert np.ptp(d) < 1e-6
+    # The facing axis by hand: the cat faces +Z in its file, as found; -Z turns it round,
+    # and its fore legs would be behind its hind legs.
+    m.write_text(json.dumps({"forward": "-z"}))
+    code, _, err = run(capsys, "walk", FIG2, "--rig", cat, "--rig-map", m, "-o", tmp_path / "b.glb")
+    assert code == 2 and "the fore legs are not ahead of the hind legs" in err
     m.write_text(json.dumps({"LF": ["L_scapula", "nope"]}))
     code, _, err = run(capsys, "walk", FIG2, "--rig", cat, "--rig-map", m, "-o", tmp_path / "x.glb")
     assert code == 2 and f"{m}: LF: no bone 'nope' in {cat}" in err
     code, _, err = run(capsys, "walk", FIG2, "--rig-map", m, "-o", tmp_path / "x.npz")
     assert code == 2 and "--rig-map needs --rig" in err
+
+
+def test_gltf_rig_written_back_as_gltf(
+    capsys: pytest.CaptureFixture[str], cat: Path, tmp_path: Path
+) -> None:
+    import pygltflib
+
+    doc = pygltflib.GLTF2().load(str(cat))
+    doc.convert_buffers(pygltflib.BufferFormat.BINFILE)  # buffers as a separate .bin
+    src = tmp_path / "cat.gltf"
+    doc.save_json(str(src))
+    out = tmp_path / "cat_walk.gltf"
+    code, _, err = run(capsys, "walk", FIG2, "--rig", src, "-o", out, "--speed", "0.45",
+                       "--gait", "walk", "--fps", "10")  # fmt: skip
+    assert code == 0, err
+    a, b = json.loads(src.read_text()), json.loads(out.read_text())
+    for key in set(a) | set(b):
+        if key in ("animations", "accessors", "bufferViews", "buffers"):
+            continue
+        assert a.get(key) == b.get(key), key
+    for key in ("accessors", "bufferViews", "buffers"):
+        assert b[key][: len(a[key])] == a[key], key  # the .bin and its views untouched
+    doc = pygltflib.GLTF2().load(str(out))
+    assert len(doc.animations) == 1
+    elsewhere = tmp_path / "sub"
+    elsewhere.mkdir()
+    code, _, err = run(capsys, "walk", FIG2, "--rig", src, "-o", elsewhere / "x.gltf")
+    assert code == 2 and "write it beside" in err and not (elsewhere / "x.gltf").exists()
+
+
+def test_ease_arcs_slows_the_rig_for_its_tight_arcs(
+    capsys: pytest.CaptureFixture[str], cat: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "eased.glb"
+    args = ("walk", FIG2, "--rig", cat, "-o", out, "--speed", "2.2", "--gait", "trot")
+    code, _, err = run(capsys, *args, "--fps", "20")
+    assert code == 2 and "minimum turning radius" in err and not out.exists()
+    code, _, err = run(capsys, *args, "--fps", "20", "--ease-arcs")
+    assert code == 0, err
+    rig = read_rig(cat)
+    chains = find_chains(rig)
+    graph = __import__("quadwalk").load_path_graph(FIG2)
+    motion = drive(rig, chains, graph, speed=2.2, gait="trot", fps=20, ease_arcs=True)
+    speed = motion.plan.timeline.speed
+    tight = np.abs(motion.plan.curvature) > 0.9  # the radius-1 m arcs
+    assert speed[tight].max() < 0.8 * 2.2 and speed.max() > 0.99 * 2.2
+    names, P = file_fk(out)
+    feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
+    assert np.abs(P[:, feet] - motion.foot_target).max() < 1e-3

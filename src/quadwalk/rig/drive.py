@@ -18,9 +18,9 @@ footholds under its own feet, clearance in proportion; the planner of
   ratios, from plantigrade to unguligrade), found by bisection so that the
   foot reaches its target exactly; the chain then swings and abducts onto
   the target keeping its plane as upright as the body. The foot (last) bone
-  keeps its rest attitude, turned with the body (its yaw held through each
-  stance, :func:`held_foot_yaw`), so its contact point — the point that
-  stands — is the IK target itself and never slides in stance, nor does its tip.
+  keeps its rest attitude, turned to the path's heading at its foothold for
+  the whole stance, so its contact point — the point that stands — is the IK
+  target itself and the whole foot stays still in stance.
 
 A leg's bends stay between :data:`FOLD_MIN` and its ``fold_max`` times the
 rest bends (the rig's joint limits); a target beyond them is refused before
@@ -29,6 +29,7 @@ anything is written, naming the rig's own speed or turning limit.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -36,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from quadwalk.animate import HEAD_AIM, TAIL_LAG, Plan, plan_walk
-from quadwalk.body.skeleton import LABRADOR_HIP_HEIGHT, LEGS, Proportions
+from quadwalk.body.skeleton import LEGS, Proportions
 from quadwalk.body.torso import wrap_angle
 from quadwalk.body.transforms import quaternions_from_matrices, rot_x, rot_y, rot_z
 from quadwalk.budget import Budget
@@ -45,7 +46,7 @@ from quadwalk.path.graph import PathGraph, build_path
 from quadwalk.path.segments import Path
 from quadwalk.rig.chains import LEG_NAMES, Chains, Leg
 from quadwalk.rig.skeleton import Rig
-from quadwalk.walkspec import ReachError, walk_spec
+from quadwalk.walkspec import HIP_HEIGHT, ReachError, walk_spec
 
 #: Least share of its rest bends a leg keeps (it never straightens fully or overextends).
 FOLD_MIN = 0.05
@@ -53,8 +54,9 @@ FOLD_MIN = 0.05
 FOLD_MAX = 3.0
 _FOLD_CAP = np.radians(165.0)
 #: Peak swing height over hip height (the Labrador's 0.06 m over 0.37 m).
-CLEARANCE_SHARE = 0.06 / LABRADOR_HIP_HEIGHT
+CLEARANCE_SHARE = 0.06 / HIP_HEIGHT
 TAIL_WAG = 0.1  # radians at the tip, per stride
+NOD = 0.03  # head nod, radians (the default dog's)
 #: The trunk walks this share of the hip height lower than the rest pose stands,
 #: so legs modelled straight-ish at rest have room to reach fore and aft.
 STANCE_DROP = 0.04
@@ -62,6 +64,8 @@ STANCE_DROP = 0.04
 MAX_DROP = 0.15
 DROP_HOLD = 0.25  # seconds the body holds a lower height around a long step
 _BISECT = 48
+#: Peak bytes per frame and bone of posing (world rotations and positions, quaternions).
+BYTES_PER_FRAME_BONE = 200
 _BENT = 1.0  # radians of rest bends (summed) from which a leg folds by its own alone
 
 # Bends (radians, about the body's left axis, + turns the next bone backward)
@@ -274,15 +278,16 @@ def _heading(path: Path, s: NDArray[np.float64]) -> NDArray[np.float64]:
 def drive(
     rig: Rig,
     chains: Chains,
-    path_graph_or_path: PathGraph | Path,
+    path_graph_or_path: PathGraph | Path | str | os.PathLike[str],
     *,
     speed: Any = 1.0,
-    gait: str = "walk",
+    gait: str = "auto",
     fps: float = 60.0,
     laps: float = 1.0,
     start_stop: bool | None = None,
     budget: Budget | None = None,
     names: dict[str, str] | None = None,
+    ease_arcs: bool = False,
 ) -> RigMotion:
     """Walk ``rig`` along a path graph, planned for its own proportions.
 
@@ -290,12 +295,16 @@ def drive(
     ----------
     rig, chains : from :func:`~quadwalk.rig.gltf.read_rig` and
         :func:`~quadwalk.rig.chains.find_chains`
-    path_graph_or_path : PathGraph or Path
+    path_graph_or_path : PathGraph, Path, or the path of a path graph JSON file
     speed, gait, fps, laps, start_stop, budget
         As for :func:`quadwalk.animate.walk`; speeds and gaits are
         Froude-scaled by the rig's hip height.
     names : dict
         How messages call the arguments (command-line names).
+    ease_arcs : bool
+        Take every arc this rig cannot take at the asked speed as fast as its
+        legs can, slowing before it and speeding up after it
+        (:func:`quadwalk.rig.limits.eased_for_arcs`), instead of refusing.
 
     Raises
     ------
@@ -304,10 +313,18 @@ def drive(
         too tight), naming the rig's own limit; nothing is made.
     """
     path = path_graph_or_path
+    if isinstance(path, str | os.PathLike):
+        from quadwalk.path.io import load_path_graph
+
+        path = load_path_graph(path)
     graph = None
     if isinstance(path, PathGraph):
         graph, path = path, build_path(path)
     geo = measure(rig, chains)
+    if ease_arcs:
+        from quadwalk.rig.limits import eased_for_arcs
+
+        speed = eased_for_arcs(rig, chains, path, speed, gait, laps)
     spec = walk_spec(
         path,
         speed=speed,
@@ -320,6 +337,11 @@ def drive(
         names=names,
         refuse_too_fast=False,
     )
+    # The dog's estimate knows its 27 joints; a rig's pose arrays grow with its bones.
+    driven = len(chains.trunk) + len(chains.spine) + len(chains.neck) + len(chains.tail)
+    driven += sum(len(leg.bones) for leg in chains.legs)
+    memory = spec.memory + spec.frames * (BYTES_PER_FRAME_BONE * len(rig) + 144 * driven)
+    spec.budget.check(spec.blame, spec.frames, memory, spec.detail)
     plan = plan_walk(path, spec, graph, proportions=geo.proportions)
     try:
         return pose(rig, chains, geo, plan)
@@ -380,10 +402,26 @@ def _refuse(
 def leg_targets(
     rig: Rig, geo: RigGeometry, plan: Plan
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Foot contact targets (F, 4, 3) and foot bone yaw (F, 4) in quadwalk's world."""
-    target = plan.feet.position.copy()
+    """Foot contact targets (F, 4, 3) and foot bone yaws (F, 4) in quadwalk's world.
+
+    A foot keeps the path's heading at its foothold for the whole stance (the
+    whole foot stands still, not only its contact point) and turns to the next
+    foothold's over the swing, on the same minimum-jerk curve as its position.
+    """
+    from quadwalk.gait.schedule import min_jerk
+
+    feet = plan.feet
+    target = feet.position.copy()
     target[..., 2] += geo.contact[:, 2]
-    return target, held_foot_yaw(plan.heading, plan.feet.contact, plan.feet.swing)
+    yaw = np.empty(feet.contact.shape)
+    for leg in range(4):
+        held = plan.path.evaluate(feet.foothold_s[leg], extend=True).heading
+        assert feet.leg_phase is not None
+        i = np.floor(feet.leg_phase[:, leg]).astype(np.intp) - feet.first_step[leg]
+        i = np.clip(i, 0, len(held) - 2)
+        a, b = held[i], held[i + 1]
+        yaw[:, leg] = a + min_jerk(feet.swing[:, leg]) * wrap_angle(b - a)
+    return target, yaw
 
 
 def pose(
@@ -434,8 +472,13 @@ def pose(
         aim = pts[:, 1] - pts[:, 0]
         turn = wrap_angle(np.arctan2(aim[:, 1], aim[:, 0]) - chest_yaw)
         n = len(chains.neck)
+        # The head nods twice a stride (fading out when the body stands): the neck's
+        # base dips and its last bone pitches back, so the head stays level.
+        top = float(tl.speed.max()) if len(tl.speed) else 0.0
+        nod = NOD * np.sin(4 * np.pi * tl.phase) * (tl.speed / top if top > 0 else 0.0)
         for k, b in enumerate(chains.neck):
-            want[b] = rot_z(chest_yaw + (k + 1) / n * turn) @ Rlean @ R0[b]
+            pitch = nod * (1.0 if k == 0 else -1.0 if k == n - 1 else 0.0)
+            want[b] = rot_z(chest_yaw + (k + 1) / n * turn) @ Rlean @ rot_y(pitch) @ R0[b]
     if chains.tail:
         n = len(chains.tail)
         wag = TAIL_WAG * np.sin(2 * np.pi * tl.phase)
@@ -593,33 +636,3 @@ class LegReachError(Exception):
     def __init__(self, leg: int, frame: int, far: bool) -> None:
         super().__init__(leg, frame, far)
         self.leg, self.frame, self.far = leg, frame, far
-
-
-# (rigblender) The foot bone's yaw is held through each stance: a foot bone
-# turned with the body on an arc swings its tip (the toe or hoof on the ground)
-# about the contact point, 15-27 mm per stance on Fig. 2 for Rigify's wolf and
-# horse as Blender evaluates them.
-def held_foot_yaw(
-    heading: NDArray[np.float64], contact: NDArray[np.bool_], swing: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Each foot bone's yaw (F, 4), radians: constant in a stance, eased between stances.
-
-    A stance keeps the body's heading at its middle frame; a swing turns from
-    the last stance's yaw to the next one's with smoothstep of its progress
-    ``swing`` (F, 4); before the first and after the last stance the foot turns
-    with the body (``heading`` (F,), unwrapped).
-    """
-    F = len(heading)
-    out = np.empty((F, 4))
-    frames = np.arange(F)
-    ease = swing * swing * (3.0 - 2.0 * swing)
-    for leg in range(4):
-        c = contact[:, leg]
-        edges = np.flatnonzero(np.diff(np.concatenate([[False], c, [False]]).astype(np.int8)))
-        starts, ends = edges[::2], edges[1::2]
-        yaw = heading[(starts + ends - 1) // 2]
-        k = np.searchsorted(starts, frames, side="right") - 1  # the last stance begun
-        prev = np.where(k >= 0, yaw[np.maximum(k, 0)], heading)
-        nxt = np.where(k + 1 < len(yaw), yaw[np.minimum(k + 1, len(yaw) - 1)], heading)
-        out[:, leg] = np.where(c, prev, prev + ease[:, leg] * (nxt - prev))
-    return out
