@@ -201,10 +201,16 @@ def test_blender_puts_the_feet_where_quadwalk_planned_them(driven: dict, kind: s
 def test_the_body_follows_the_path_over_arcs_and_lines(driven: dict, kind: str) -> None:
     d: Driven = driven[kind]
     path = build_path(load_path_graph(FIG2))
-    # the body over the ground: the mean of the four leg roots (shoulders and hips)
+    # the body: the mean of the four leg roots (shoulders and hips), brought to the
+    # ground along its up axis, which the lean of eq. 5 (the .npz's) tilts into the turn
     body = np.mean([d.ev.head(t) for t in d.tops], axis=0) @ d.to_world.T
-    s, dist = path.nearest(body[:, :2])
-    assert dist.max() < 0.06, f"{kind}: the body strays {dist.max():.3f} m from the path"
+    s, _ = path.nearest(body[:, :2])
+    h = path.evaluate(s).heading
+    left = np.stack([-np.sin(h), np.cos(h)], axis=-1)
+    ground = body[:, :2] - (body[:, 2] * np.tan(d.anim.lean))[:, None] * left
+    s, dist = path.nearest(ground)
+    assert dist.max() < 0.05, f"{kind}: the body strays {dist.max():.3f} m from the path"
+    assert dist.mean() < 0.015
     # it walked the distance of the clip, over both arcs and lines
     # (a closed path: the walk may start just before its end and go on over s = 0)
     walked = np.ptp(np.unwrap(s, period=path.total_length))
