@@ -38,22 +38,24 @@ def addon_zip(tmp_path_factory: pytest.TempPathFactory) -> FilePath:
 
 
 def _bake(
-    zip_path: FilePath, tmp: FilePath, mode: str, kind: str, speed: float
+    zip_path: FilePath, tmp: FilePath, mode: str, kind: str, speed: float, hide: str = ""
 ) -> dict[str, np.ndarray]:
     user = tmp / "blender-user"
     user.mkdir()
     out = tmp / "baked.npz"
-    old = os.environ.get("BLENDER_USER_RESOURCES")
-    os.environ["BLENDER_USER_RESOURCES"] = str(user)
+    env = {"BLENDER_USER_RESOURCES": str(user), "QUADWALK_TEST_HIDE": hide}
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
     try:
         run_blender(
             "addon_bake.py", zip_path, mode, FIG2, out, kind, speed, GAIT, FPS, LAPS, timeout=600
         )
     finally:
-        if old is None:
-            del os.environ["BLENDER_USER_RESOURCES"]
-        else:
-            os.environ["BLENDER_USER_RESOURCES"] = old
+        for k, v in old.items():
+            if v is None:
+                del os.environ[k]
+            else:
+                os.environ[k] = v
     with np.load(out) as z:
         return {k: z[k] for k in z.files}
 
@@ -159,6 +161,16 @@ def test_a_legacy_install_with_a_three_legged_armature_reports_and_bakes_nothing
     assert "\n" not in report.strip() and report.startswith("Error: wolf: ")
     assert "right fore leg (RF)" in report
     assert len(out["actions"]) == 0 and len(out["curves"]) == 0
+
+
+def test_a_blender_without_pygltflib_is_told_which_module_to_add(
+    addon_zip: FilePath, tmp_path: FilePath
+) -> None:
+    out = _bake(addon_zip, tmp_path, "extension", "wolf", 0.6, hide="pygltflib")
+    assert list(out["result"]) == ["CANCELLED"]
+    report = str(out["report"]).strip()
+    assert "\n" not in report and "'pygltflib'" in report and "--wheel" in report
+    assert len(out["actions"]) == 0
 
 
 def test_blenders_extension_validator_accepts_the_zip(tmp_path: FilePath) -> None:

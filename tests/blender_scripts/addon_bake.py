@@ -6,7 +6,8 @@
 MODE is ``extension`` (``extensions.package_install_files`` into the user
 repository) or ``legacy`` (``preferences.addon_install`` + ``addon_enable``).
 Set ``BLENDER_USER_RESOURCES`` to an empty folder so nothing lands in the
-user's own Blender. KIND is ``wolf`` (Rigify's wolf meta-rig),
+user's own Blender; ``QUADWALK_TEST_HIDE=pygltflib,...`` hides modules from
+the add-on, as a Blender without them would. KIND is ``wolf`` (Rigify's wolf meta-rig),
 ``wolf-three-legs`` (without ``front_thigh.R`` and below) or a .glb file whose
 armature Blender's glTF importer brings in (bones re-oriented by the importer,
 as a user's would be). The script selects
@@ -89,6 +90,9 @@ def main(zip_path, mode, graph, out, kind, speed, gait, fps, laps) -> None:
     module = _install(os.path.abspath(zip_path), mode)
     assert module in bpy.context.preferences.addons, f"{module} not enabled"
     obj = _armature(kind)
+    # A Blender without one of quadwalk's dependencies (QUADWALK_TEST_HIDE=pygltflib)
+    for name in filter(None, os.environ.get("QUADWALK_TEST_HIDE", "").split(",")):
+        sys.modules[name] = None
     s = bpy.context.scene.quadwalk
     s.path, s.speed, s.gait, s.fps, s.laps = graph, float(speed), gait, int(fps), float(laps)
     reports = []

@@ -49,6 +49,7 @@ def _library():
     try:
         import scipy  # noqa: F401
 
+        import quadwalk.rig  # noqa: F401 (pygltflib and scipy: fail here, with the hint)
         from quadwalk.blender import keys
     except ImportError as e:
         raise RuntimeError(
