@@ -30,7 +30,7 @@ ROOT = FilePath(__file__).resolve().parents[1]
 SCRIPTS = FilePath(__file__).resolve().parent / "blender_scripts"
 
 #: Rigs tests/blender_scripts/build_rig.py builds (see its docstring).
-RIG_KINDS = ("wolf", "horse", "dachshund", "wolf-three-legs")
+RIG_KINDS = ("wolf", "horse", "dachshund", "bones", "wolf-three-legs")
 
 
 def require_bpy() -> None:

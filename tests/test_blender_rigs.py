@@ -1,10 +1,11 @@
 """Rigs built in Blender, driven by quadwalk, checked by Blender's own evaluation.
 
 The rigs (tests/blender_scripts/build_rig.py): Rigify's wolf meta-rig with
-Rigify names, Rigify's horse meta-rig renamed to ``_l``/``_r`` and a
-dachshund built bone by bone with ``Left``/``Right`` names, each skinned to a
-metaball mesh with Blender's automatic weights and exported by Blender's glTF
-exporter; and the wolf without its right foreleg.
+Rigify names, Rigify's horse meta-rig renamed to ``_l``/``_r``, a dachshund
+built bone by bone with ``Left``/``Right`` names and the same dachshund with
+Blender's default names (``Bone.007``: its chains come from its shape), each
+skinned to a metaball mesh with Blender's automatic weights and exported by
+Blender's glTF exporter; and the wolf without its right foreleg.
 """
 
 from __future__ import annotations
@@ -73,11 +74,15 @@ def test_the_rigs_differ_in_proportions_and_names(rigs: dict[str, BuiltRig]) -> 
         wolf.heads[wolf.names.index(n)] for n in ("thigh.L", "front_thigh.L")
     )
     assert abs(hip - shoulder)[1] / hip[2] > 1.5 > abs(wolf_hip - wolf_shoulder)[1] / wolf_hip[2]
+    # the same dachshund with Blender's default names, which say nothing
+    anonymous = rigs["bones"]
+    assert all(n == "Bone" or n.startswith("Bone.") for n in anonymous.names)
+    np.testing.assert_allclose(anonymous.heads, dachshund.heads)
     assert "front_thigh.R" not in rigs["wolf-three-legs"].names
     assert "front_thigh.L" in rigs["wolf-three-legs"].names
 
 
-@pytest.mark.parametrize("kind", ["wolf", "horse", "dachshund"])
+@pytest.mark.parametrize("kind", ["wolf", "horse", "dachshund", "bones"])
 def test_blender_reads_the_exported_rig_back_unchanged(
     rigs: dict[str, BuiltRig], kind: str, tmp_path: FilePath
 ) -> None:
@@ -108,7 +113,7 @@ def test_khronos_validator_accepts_the_test_rigs(
 FIG2 = ROOT / "examples" / "fig2.json"
 FPS, LAPS = 30.0, 0.3
 #: Speed per rig, m/s: each under its own fastest walk (rigs plan for their proportions).
-SPEED = {"wolf": 0.6, "horse": 0.5, "dachshund": 0.5}
+SPEED = {"wolf": 0.6, "horse": 0.5, "dachshund": 0.5, "bones": 0.5}
 #: Blender's world to glTF's: (x, y, z) -> (x, z, -y).
 BLENDER_TO_GLTF = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 

@@ -17,6 +17,8 @@ KIND is one of
   motion-capture skeletons (``LeftUpLeg``, ``RightForeArm``, ``Spine2``,
   ``Tail1``), a long body on short legs (hips 0.23 m high, 0.55 m from hip
   to shoulder), four-segment hind legs and three-segment forelegs;
+- ``bones``: the dachshund with Blender's default bone names (``Bone``,
+  ``Bone.001``, ...), which say nothing: chains from the skeleton's shape;
 - ``wolf-three-legs``: the wolf without its right foreleg (``front_thigh.R``
   and every bone below it), for the missing-chain error.
 
@@ -226,7 +228,7 @@ def _quat_x_to(d: np.ndarray) -> tuple[float, float, float, float]:
 def build(kind: str, out_glb: str, out_json: str) -> None:
     t0 = time.perf_counter()
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    if kind == "dachshund":
+    if kind in ("dachshund", "bones"):
         obj = _dachshund()
     else:
         obj = _metarig({"wolf": "wolf", "wolf-three-legs": "wolf", "horse": "horse"}[kind])
@@ -238,7 +240,12 @@ def build(kind: str, out_glb: str, out_json: str) -> None:
     tails = np.array([b.tail_local for b in obj.data.bones])
     height = float(np.concatenate([heads, tails])[:, 2].max())
     # the capsules scale with the animal's build: the dachshund is long, not tall
-    mesh = _skin(obj, height * (2.2 if kind == "dachshund" else 1.0))
+    mesh = _skin(obj, height * (2.2 if kind in ("dachshund", "bones") else 1.0))
+    if kind == "bones":
+        # (after skinning: Blender renames the vertex groups with the bones) in an order
+        # unrelated to the old names, as an artist's extrusions might be
+        for i, b in enumerate(sorted(obj.data.bones, key=lambda b: b.head_local[2])):
+            b.name = "Bone" if i == 0 else f"Bone.{i:03d}"
     groups = [g.name for g in mesh.vertex_groups]
     verts = np.array([v.co for v in mesh.data.vertices])
     bpy.ops.object.select_all(action="SELECT")
