@@ -32,6 +32,8 @@ def walk_rig(
     if args.size != 1.0:
         raise InputError("--size applies to the default dog; a --rig walks at its own size")
     rig_kind = args.rig.suffix.lower()
+    if rig_kind not in (".glb", ".gltf"):
+        raise InputError(f"{args.rig}: a rig is a skinned .glb or .gltf file, got {rig_kind!r}")
     if kind in (".glb", ".gltf") and kind != rig_kind:
         raise InputError(f"{out}: a {rig_kind} rig is written back as {rig_kind}")
     rig_map = None if args.rig_map is None else load_rig_map(args.rig_map)
@@ -75,4 +77,10 @@ def walk_rig(
         f"{motion.geometry.proportions.hip_height:.3g} m), {F} frames at {args.fps:g} fps, "
         f"{motion.time[-1]:.2f} s"
     )
+    legs = ", ".join(
+        f"{leg.name} {rig.names[leg.top]}..{rig.names[leg.foot]} ({len(leg.bones) - 1} segments)"
+        for leg in chains.legs
+    )
+    n = {k: len(getattr(chains, k)) for k in ("spine", "neck", "tail")}
+    print(f"chains: {legs}; spine {n['spine']}, neck {n['neck']}, tail {n['tail']} bones")
     return 0
