@@ -112,6 +112,8 @@ def test_the_operator_bakes_one_action_with_curves_for_every_leg_bone(
     # one key per frame on every curve, no frame-by-frame keyframe_insert leftovers
     assert set(baked["keys"]) == {F}
     assert float(baked["seconds"]) < 120
+    # the quadwalk the zip carries, not the one on this process's path
+    assert "/quadwalk_blender/vendor/quadwalk/" in str(baked["quadwalk_file"])
 
 
 def test_stance_feet_stay_planted_in_blenders_evaluation(baked: dict[str, np.ndarray]) -> None:

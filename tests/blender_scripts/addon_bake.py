@@ -15,7 +15,7 @@ the armature, fills the panel's settings and runs ``quadwalk.bake_walk``, then
 writes (Blender world, Z up, metres):
 
 - ``result`` the operator's result, ``report`` its last message, ``seconds``
-  how long it took;
+  how long it took, ``quadwalk_file`` where the quadwalk it ran came from;
 - ``actions`` the Action names, ``curves`` (C,) the F-curve data paths with
   their array index (``path[index]``), ``keys`` (C,) keys per curve;
 - ``names`` (B,), ``parents`` (B,) index or -1, ``rest_world`` (B, 4, 4),
@@ -155,6 +155,7 @@ def main(zip_path, mode, graph, out, kind, speed, gait, fps, laps) -> None:
         feet=np.array(feet),
         tops=np.array(tops),
         seconds=seconds,
+        quadwalk_file=np.array(getattr(sys.modules.get("quadwalk"), "__file__", "") or ""),
     )
 
 
