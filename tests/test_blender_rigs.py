@@ -114,6 +114,8 @@ FIG2 = ROOT / "examples" / "fig2.json"
 FPS, LAPS = 30.0, 0.3
 #: Speed per rig, m/s: each under its own fastest walk (rigs plan for their proportions).
 SPEED = {"wolf": 0.6, "horse": 0.5, "dachshund": 0.5, "bones": 0.5}
+#: Every how many frames Blender's skinned mesh is read back.
+MESH_STEP = 3
 #: Blender's world to glTF's: (x, y, z) -> (x, z, -y).
 BLENDER_TO_GLTF = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
@@ -153,12 +155,16 @@ def driven(rigs: dict[str, BuiltRig], tmp_path_factory: pytest.TempPathFactory) 
         chains = find_chains(qrig)
         feet = tuple(qrig.names[leg.foot] for leg in chains.legs)
         tops = tuple(qrig.names[leg.top] for leg in chains.legs)
-        ev = evaluate_glb(d / "out.glb", d / "ev.npz", FPS, feet)
+        anim = load_animation(d / "out.npz")
+        # the skinned mesh as Blender deforms it, every MESH_STEP-th frame
+        ev = evaluate_glb(
+            d / "out.glb", d / "ev.npz", FPS, feet, tuple(range(0, anim.n_frames, MESH_STEP))
+        )
         out[kind] = Driven(
             built=rig,
             glb=d / "out.glb",
             ev=ev,
-            anim=load_animation(d / "out.npz"),
+            anim=anim,
             feet=feet,
             tops=tops,
             to_world=np.asarray(qrig.frame) @ BLENDER_TO_GLTF,
@@ -193,6 +199,33 @@ def test_stance_feet_do_not_slide_in_blenders_evaluation(driven: dict, kind: str
         lift = p[~d.anim.contact[:, k], 2].max() - p[d.anim.contact[:, k], 2].max()
         assert lift > 0.05 * d.built.height
     assert worst <= 1e-3, f"{kind}: a stance foot slides {worst * 1e3:.3f} mm"
+
+
+@pytest.mark.parametrize("kind", list(SPEED))
+def test_the_skin_under_each_foot_stays_planted_in_stance(driven: dict, kind: str) -> None:
+    d: Driven = driven[kind]
+    rest, posed = d.ev["mesh_rest"], d.ev["mesh_posed"]
+    frames = d.ev["mesh_frames"]
+    assert len(frames) == len(range(0, d.anim.n_frames, MESH_STEP))
+    assert posed.shape[1:] == rest.shape
+    # the skin walks: every vertex travels (Blender's armature modifier, not the rest mesh)
+    assert np.linalg.norm(posed[-1] - posed[0], axis=1).min() > 1.0
+    worst = 0.0
+    for k, foot in enumerate(d.feet):
+        # the five lowest skin vertices around the toe's (hoof's, paw's) tip at rest
+        tip = d.built.tail_of(foot)
+        near = np.flatnonzero(np.linalg.norm(rest - tip, axis=1) < 0.03 * d.built.height + 0.01)
+        sole = near[np.argsort(rest[near, 2])[:5]]
+        assert len(sole) == 5 and rest[sole, 2].max() < 0.05 * d.built.height
+        checked = 0
+        for r in _runs(d.anim.contact[:, k]):
+            i = np.flatnonzero((frames >= r.start) & (frames < r.stop))
+            if len(i) >= 2:
+                P = posed[i][:, sole]
+                worst = max(worst, float(np.linalg.norm(P - P[0], axis=-1).max()))
+                checked += 1
+        assert checked >= 10
+    assert worst <= 1e-3, f"{kind}: the skin under a stance foot slides {worst * 1e3:.3f} mm"
 
 
 @pytest.mark.parametrize("kind", list(SPEED))
