@@ -380,6 +380,17 @@ def cmd_edit(args: argparse.Namespace) -> int:
     return run_until_stopped(server)
 
 
+# --- blender-addon (issue 11) ---
+def cmd_blender_addon(args: argparse.Namespace) -> int:
+    from quadwalk.blender import write_addon
+
+    out = write_addon(args.output, args.wheel)
+    print(
+        f"wrote {out}: install in Blender 4.2+ (Edit > Preferences > Add-ons > Install from Disk)"
+    )
+    return 0
+
+
 # ----------------------------------------------------------------- batch and crowd
 # (`quadwalk batch`, `quadwalk crowd`: many walks at once; see docs/batch.md)
 
@@ -660,6 +671,30 @@ def build_parser() -> argparse.ArgumentParser:
     # The server stops itself on SIGTERM (and removes its folder).
     ed.set_defaults(func=cmd_edit, own_signals=True)
     add_batch_parsers(sub, limits)  # batch and crowd
+
+    # --- blender-addon (issue 11) ---
+    ba = sub.add_parser(
+        "blender-addon",
+        help="write the Blender add-on (4.2+): bake a walk onto an armature in Blender",
+    )
+    ba.add_argument(
+        "-o",
+        "--output",
+        default=FilePath("quadwalk_blender.zip"),
+        type=FilePath,
+        metavar="OUT.zip",
+        help="default quadwalk_blender.zip",
+    )
+    ba.add_argument(
+        "--wheel",
+        action="append",
+        default=[],
+        type=FilePath,
+        metavar="FILE.whl",
+        help="bundle this wheel (scipy, pygltflib for Blender's Python) in the extension "
+        "(repeatable; see docs/rigs.md)",
+    )
+    ba.set_defaults(func=cmd_blender_addon)
     return p
 
 
