@@ -118,3 +118,14 @@ except ValueError as e:
     d = f"{type(e).__name__}: {e}".splitlines()[0]
 """
     assert message_parsing(ast.parse(code)) == [5, 6, 7]
+
+
+def test_python_dash_m_quadwalk_is_the_command_line() -> None:
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "quadwalk", "--version"], capture_output=True, text=True, timeout=60
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("quadwalk ")
