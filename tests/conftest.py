@@ -6,6 +6,7 @@ import math
 from pathlib import Path as FilePath
 
 import numpy as np
+import pytest
 from hypothesis import assume, settings
 from hypothesis import strategies as st
 
@@ -17,6 +18,25 @@ from quadwalk.path import CCW, CW, PathGraph
 settings.register_profile("default", derandomize=True)
 settings.register_profile("explore", derandomize=False, max_examples=2000)
 settings.load_profile("default")
+
+#: Tests by kind, from their module's name: ``pytest -m "not blender"`` runs
+#: where the bpy wheel is missing, ``-m "not slow"`` skips the minutes-long ones.
+#: CI runs everything (and fails, never skips, when a tool is missing).
+KIND_OF_MODULE = {
+    "test_blender_": "blender",
+    "test_batch_ray": "ray",
+    "test_readme_commands": "slow",
+    "test_blender_rigs": "slow",
+}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        name = item.path.stem
+        for prefix, kind in KIND_OF_MODULE.items():
+            if name.startswith(prefix):
+                item.add_marker(getattr(pytest.mark, kind))
+
 
 ROOT = FilePath(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
