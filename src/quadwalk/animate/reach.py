@@ -159,6 +159,23 @@ def eased_for_arcs(
     keep to a steady circle of that radius, and no faster than a lean of
     :data:`MAX_EASED_LEAN`; 5 % below that, as the ramp onto the arc asks a
     little more than the steady circle."""
+    return eased_by_arc_speed(
+        path, speed, laps, lambda r, top: max_arc_speed(r, size, gait, top), 0.6 * size
+    )
+
+
+def eased_by_arc_speed(
+    path: Path,
+    speed: Any,
+    laps: float,
+    arc_speed: Callable[[float, float], float],
+    body: float,
+) -> Callable[[np.ndarray], np.ndarray]:
+    """``speed`` slowed for every arc faster than ``arc_speed(radius, top)`` (m/s, the
+    fastest steady circle of that radius up to ``top``) allows, 5 % below it and no
+    faster than a lean of :data:`MAX_EASED_LEAN`, held ``body`` metres and half the
+    lean's smoothing window beyond both ends of the arc (:func:`eased_for_arcs` for the
+    default dog, :func:`quadwalk.rig.limits.eased_for_arcs` for a rig)."""
     V = speed_profile(speed)
     laps_n = int(np.ceil(laps)) if path.closed else 1
     distance = path.total_length * (laps if path.closed else 1.0)
@@ -175,11 +192,11 @@ def eased_for_arcs(
             r = float(path.radius[j])
             if r not in limit:
                 lean_cap = float(np.sqrt(np.tan(MAX_EASED_LEAN) * G * r))
-                limit[r] = 0.95 * max_arc_speed(r, size, gait, min(1.06 * top, lean_cap))
+                limit[r] = 0.95 * arc_speed(r, min(1.06 * top, lean_cap))
             if limit[r] < top:
                 # The lean is smoothed over a window and the dog is a body long: hold the
                 # arc's speed that far beyond both of its ends.
-                margin = 0.6 * size + 0.5 * LEAN_RAMP_TIME * top
+                margin = body + 0.5 * LEAN_RAMP_TIME * top
                 arcs.append((s0 - margin, s1 + margin, limit[r]))
     return eased(V, arcs)
 

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from quadwalk.animate import plan_walk
+from quadwalk.animate.paths import circle_path, line_path
 from quadwalk.budget import UNLIMITED
 from quadwalk.constants import G
 from quadwalk.errors import InputError
@@ -22,40 +23,6 @@ from quadwalk.path.segments import Path
 from quadwalk.rig.chains import Chains
 from quadwalk.rig.skeleton import Rig
 from quadwalk.walkspec import walk_spec
-
-
-def circle_path(radius: float) -> Path:
-    """A closed path that is one full circle of ``radius`` metres, counter-clockwise."""
-    return Path(
-        labels=("A1",),
-        is_arc=np.array([True]),
-        start=np.array([[radius, 0.0]]),
-        end=np.array([[radius, 0.0]]),
-        heading0=np.array([np.pi / 2]),
-        curvature=np.array([1.0 / radius]),
-        length=np.array([2 * np.pi * radius]),
-        center=np.zeros((1, 2)),
-        radius=np.array([radius]),
-        circle=np.array([0]),
-        closed=True,
-    )
-
-
-def line_path(length: float) -> Path:
-    """An open straight path of ``length`` metres along +x."""
-    return Path(
-        labels=("L2",),
-        is_arc=np.array([False]),
-        start=np.zeros((1, 2)),
-        end=np.array([[length, 0.0]]),
-        heading0=np.zeros(1),
-        curvature=np.zeros(1),
-        length=np.array([length]),
-        center=np.full((1, 2), np.nan),
-        radius=np.array([np.inf]),
-        circle=np.array([-1]),
-        closed=False,
-    )
 
 
 def _reachable(rig: Rig, chains: Chains, path: Path, gait: Any, speed: float) -> bool:
@@ -134,32 +101,11 @@ def eased_for_arcs(
     rig's fastest steady circle of that radius and no faster than a lean of
     :data:`~quadwalk.animate.MAX_EASED_LEAN`, held a body length and half the lean's
     smoothing window beyond both ends of the arc."""
-    from quadwalk.animate import MAX_EASED_LEAN
-    from quadwalk.body.torso import LEAN_RAMP_TIME
-    from quadwalk.gait.schedule import speed_profile
-    from quadwalk.gait.speed import eased
+    from quadwalk.animate.reach import eased_by_arc_speed
     from quadwalk.rig.drive import measure
 
     geo = measure(rig, chains)
     body = float(np.ptp(geo.proportions.footprint_x))
-    V = speed_profile(speed)
-    laps_n = int(np.ceil(laps)) if path.closed else 1
-    distance = path.total_length * (laps if path.closed else 1.0)
-    limit: dict[float, float] = {}
-    arcs = []
-    starts = np.concatenate([[0.0], np.cumsum(path.length)[:-1]])
-    for lap in range(laps_n):
-        for j in np.flatnonzero(path.is_arc):
-            s0 = lap * path.total_length + starts[j]
-            s1 = s0 + path.length[j]
-            if s0 >= distance:
-                continue
-            top = float(np.max(V(np.linspace(s0, min(s1, distance), 64))))
-            r = float(path.radius[j])
-            if r not in limit:
-                lean_cap = float(np.sqrt(np.tan(MAX_EASED_LEAN) * G * r))
-                limit[r] = 0.95 * max_arc_speed(rig, chains, r, gait, min(1.06 * top, lean_cap))
-            if limit[r] < top:
-                margin = body + 0.5 * LEAN_RAMP_TIME * top
-                arcs.append((s0 - margin, s1 + margin, limit[r]))
-    return eased(V, arcs)
+    return eased_by_arc_speed(
+        path, speed, laps, lambda r, top: max_arc_speed(rig, chains, r, gait, top), body
+    )
