@@ -41,6 +41,9 @@ SKIPPED = {
     "python benchmarks/bench_render.py": "a timed run of minutes, the whole demo included",
     "python benchmarks/bench_edit.py": "a timed run of minutes (speed lives in benchmarks)",
     "python benchmarks/bench_edit_load.py": "starts a server and loads it for minutes",
+    "python benchmarks/bench_percore.py": "a timed run of minutes (speed lives in benchmarks)",
+    "python benchmarks/bench_rig.py": "a timed run (speed lives in benchmarks)",
+    "python benchmarks/bench_batch.py": "a timed run of minutes, Ray started (see benchmarks)",
 }
 
 #: Slow commands run with a short stand-in: command -> (stand-in argv, why).
@@ -60,6 +63,11 @@ SUBSTITUTED = {
     "quadwalk demo": (
         ["{python}", "-c", SHORT_DEMO],
         "a whole lap renders for minutes: 0.1 lap, MP4 320x180, GIF 160x90",
+    ),
+    "quadwalk crowd examples/crowd-scene.json -o crowd.glb -o crowd.mp4": (
+        ["quadwalk", "crowd", "examples/crowd-scene.json", "-o", "crowd.glb", "-o", "crowd.mp4",
+         "--size", "320x180", "--fps", "10"],
+        "three dogs over 90 s at 1280x720 render for minutes: 320x180 at 10 fps",
     ),
     "quadwalk render examples/fig2.json -o walk.mp4 --size 1280x720 --fps 30": (
         ["quadwalk", "render", SHORT_GRAPH, "-o", "walk.mp4", "--size", "1280x720", "--fps", "30"],
@@ -130,7 +138,9 @@ def test_the_readme_commands_run_from_the_repository_root(scratch: FilePath) -> 
         ran.append(cmd)
     assert any(c.startswith("quadwalk route") and "--obstacles" in c for c in ran)
     for name in ("quadwalk-demo/fig2.npz", "walk.gif", "frame.png", "gait.svg", "route.json",
-                 "fig2.csv", "run.npz", "walk.glb", "walk.bvh", "fig2.png"):  # fmt: skip
+                 "fig2.csv", "run.npz", "walk.glb", "walk.bvh", "fig2.png", "cat_walk.glb",
+                 "horse_walk.npz", "quadwalk_blender.zip", "dogs/manifest.json", "crowd.glb",
+                 "crowd.mp4"):  # fmt: skip
         assert (scratch / name).stat().st_size > 0, name
 
 

@@ -121,7 +121,7 @@ def _graph(v: Any, where: str, base: FilePath) -> tuple[dict[str, Any], str]:
     try:
         path_graph_from_dict(doc)
     except InputError as e:
-        raise InputError(f"{where}: {e}") from None
+        raise e.prefixed(f"{where}: ") from None
     return doc, source
 
 
@@ -189,10 +189,11 @@ def load_scene(file: str | os.PathLike[str]) -> Scene:
     from quadwalk.util import parse_json, read_text
 
     file = FilePath(file)
+    text = read_text(file)  # its errors name the file already
     try:
-        return parse_scene(parse_json(read_text(file)), file.parent)
+        return parse_scene(parse_json(text), file.parent)
     except InputError as e:
-        raise InputError(f"{file}: {e}") from None
+        raise e.prefixed(f"{file}: ") from None
 
 
 def _frames_of(anim: Animation, dog: CrowdDog, fps: float) -> NDArray[np.intp]:

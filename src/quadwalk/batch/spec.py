@@ -264,7 +264,8 @@ def load_spec(file: Any) -> BatchSpec:
     """Read and check a spec file; every error names the file and the key."""
     from quadwalk.util import parse_json, read_text
 
+    text = read_text(file)  # its errors name the file already
     try:
-        return parse_spec(parse_json(read_text(file)))
+        return parse_spec(parse_json(text))
     except InputError as e:
-        raise type(e)(f"{file}: {e}") from None
+        raise e.prefixed(f"{file}: ") from None

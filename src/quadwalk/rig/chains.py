@@ -428,10 +428,11 @@ def load_rig_map(file: str | os.PathLike[str]) -> dict[str, Any]:
     from quadwalk.util import parse_json, read_text
 
     name = os.fspath(file)
+    text = read_text(name)  # its errors name the file already
     try:
-        data = parse_json(read_text(name))
+        data = parse_json(text)
     except InputError as e:
-        raise InputError(f"{name}: {e}") from None
+        raise e.prefixed(f"{name}: ") from None
     if not isinstance(data, dict):
         raise InputError(f'{name}: a rig map is a JSON object like {{"LF": [...], ...}}')
     return data
