@@ -16,7 +16,9 @@ closes them:
   other than the server's own, or ``Sec-Fetch-Site`` other than
   ``same-origin``/``none``), and the JSON endpoints refuse bodies that are not
   ``application/json`` (415), which a foreign page cannot send without a
-  preflight that this server never grants.
+  preflight that this server never grants. ``POST /api/rig`` takes a .glb's
+  bytes instead (:data:`UPLOAD_TYPES`): neither type is one a page may send
+  without a preflight either.
 * **Other users and other machines.** With a token (``quadwalk edit`` makes
   one and prints it in the URL, as Jupyter does), every request but the
   page's static files needs it: ``?token=`` once (the answer sets an
@@ -39,6 +41,8 @@ from http.cookies import SimpleCookie
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
+from quadwalk.edit.limits import RIG_CONTENT_TYPES
+
 Scope = MutableMapping[str, Any]
 Message = MutableMapping[str, Any]
 Receive = Callable[[], Awaitable[Message]]
@@ -52,6 +56,8 @@ UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 #: Paths anyone who can reach the server may fetch without the token: the page's code.
 PUBLIC_PREFIXES = ("/static/",)
 WILDCARD = "*"
+#: The endpoints whose body is not JSON, and the content types each takes.
+UPLOAD_TYPES: dict[str, tuple[str, ...]] = {"/api/rig": RIG_CONTENT_TYPES}
 
 
 def new_token() -> str:
@@ -229,11 +235,17 @@ class GuardMiddleware:
             site = req.headers.get("sec-fetch-site")
             if site is not None and site not in ("same-origin", "none"):
                 return 403, f"cross-site request refused (Sec-Fetch-Site: {site})"
-            if self.json_paths(req.path):
-                ctype = req.headers.get("content-type", "").split(";", 1)[0].strip().lower()
-                if ctype != "application/json":
-                    got = ctype or "none"
-                    return 415, f"the body must be Content-Type: application/json, got {got}"
+            ctype = req.headers.get("content-type", "").split(";", 1)[0].strip().lower()
+            upload = UPLOAD_TYPES.get(req.path)
+            if upload is not None:
+                if ctype not in upload:
+                    return 415, (
+                        f"the body must be Content-Type: {' or '.join(upload)}, "
+                        f"got {ctype or 'none'}"
+                    )
+            elif self.json_paths(req.path) and ctype != "application/json":
+                got = ctype or "none"
+                return 415, f"the body must be Content-Type: application/json, got {got}"
         if policy.token is not None and not req.path.startswith(PUBLIC_PREFIXES):
             offered = (
                 req.url_token
@@ -282,6 +294,7 @@ async def _send_error(send: Send, status: int, message: str) -> None:
 
 __all__ = [
     "LOOPBACK_HOSTS",
+    "UPLOAD_TYPES",
     "AccessPolicy",
     "GuardMiddleware",
     "cookie_name",

@@ -61,6 +61,13 @@ CAMERAS = RENDER_CAMERAS
 #: Video sizes a render request may ask, pixels (even numbers: MP4).
 WIDTH_RANGE = (64, 1920)
 HEIGHT_RANGE = (64, 1080)
+#: Largest rig upload accepted (POST /api/rig), bytes; 413 beyond.
+MAX_RIG_BYTES = 32 * 1024**2
+#: Uploaded rigs a server keeps (the oldest is deleted first).
+MAX_RIGS = 4
+#: Content types of a rig upload: a .glb's bytes. None is CORS-safelisted, so a foreign
+#: page cannot send one without the preflight this server never grants.
+RIG_CONTENT_TYPES = ("model/gltf-binary", "application/octet-stream")
 EXAMPLES = ("fig2", "figure8", "open")
 WALK_FIELDS = ("graph", "speed", "gait", "size", "laps")  # speed: m/s or [[s, V], ...]
 RENDER_FIELDS = (*WALK_FIELDS, "width", "height", "camera")
@@ -79,3 +86,5 @@ class ServerLimits:
     render_keep_seconds: float = RENDER_KEEP_SECONDS
     route_seconds: float = ROUTE_SECONDS
     max_jobs: int = MAX_JOBS
+    max_rig_bytes: int = MAX_RIG_BYTES
+    max_rigs: int = MAX_RIGS

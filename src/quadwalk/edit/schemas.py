@@ -75,6 +75,33 @@ class WalkRequest(BaseModel):
     )
 
 
+class RigWalkRequest(WalkRequest):
+    """A walk request for ``POST /api/walk``, which may walk an uploaded rig."""
+
+    rig: str | None = Field(
+        None,
+        description="the id POST /api/rig answered: that rig walks instead of the dog "
+        "(at its own size: size must stay 1)",
+    )
+
+
+class RigInfo(BaseModel):
+    """An uploaded rig (``POST /api/rig``): what was found in it and its own limits."""
+
+    rig: str = Field(description="its id, for the walk request's 'rig'")
+    name: str = Field(description="the upload's name (?name=), as messages call it")
+    bones: int = Field(description="the skin's joints")
+    chains: dict[str, list[str]] = Field(
+        description="bone names of spine, neck, tail and legs LF RF LH RH (top to foot)"
+    )
+    hip_height: float = Field(description="metres, the plan's size")
+    root: str = Field(description="the root bone")
+    limits: dict[str, Any] = Field(
+        description="max_speed: fastest steady speed per gait on a line, m/s; "
+        "min_turning_radius: {gait, speed m/s, radius m}, its tightest steady turn"
+    )
+
+
 class RenderRequest(WalkRequest):
     """A walk request and the video wanted."""
 

@@ -10,7 +10,10 @@ docs at ``/docs`` with Swagger UI vendored in ``static/swagger``):
 ``GET  /api/example/{name}``    one bundled example graph document
 ``POST /api/path``              graph document -> segments, candidate tangents, senses
 ``POST /api/walk``              walk request -> the walk as GLB (``model/gltf-binary``);
-                                its metrics in the ``X-Quadwalk-Check`` header
+                                its metrics in the ``X-Quadwalk-Check`` header; with
+                                ``"rig": id``, the uploaded rig walking instead
+``POST /api/rig``               a .glb's bytes -> the rig's id, bones, chains and limits
+                                (:mod:`quadwalk.edit.rigs`)
 ``POST /api/check``             walk request -> the metrics as JSON
 ``POST /api/bvh``               walk request -> the walk as BVH (attachment)
 ``POST /api/render``            render request -> 202 and a job (429 when the queue is full)
@@ -21,7 +24,7 @@ docs at ``/docs`` with Swagger UI vendored in ``static/swagger``):
 
 Each concern is one router (:func:`pages_router`, :func:`examples_router`,
 :func:`path_router`, :func:`walk_router`, :func:`render_router`,
-:func:`route_router`) reading what it shares from ``app.state``;
+:func:`route_router`, :func:`rig_router`) reading what it shares from ``app.state``;
 :func:`create_app` puts them together. Who may call them is decided before
 routing (:mod:`quadwalk.edit.guard`: Host, Origin, content type, token); what
 a body may ask is bounded
@@ -75,10 +78,12 @@ from quadwalk.edit.limits import (
     DEFAULT_PORT,
     EXAMPLES,
     MAX_BODY,
+    MAX_RIG_BYTES,
     SHUTDOWN_GRACE_SECONDS,
     WALK_FPS,
     ServerLimits,
 )
+from quadwalk.edit.limits import RIG_CONTENT_TYPES as RIG_TYPES
 from quadwalk.edit.requests import (
     WalkSpec,
     _graph,
@@ -90,6 +95,7 @@ from quadwalk.edit.requests import (
     summary,
     walk_spec,
 )
+from quadwalk.edit.rigs import RigStore, read_bytes, rig_glb, rig_walk_spec, upload_name
 from quadwalk.edit.schemas import (
     ApiError,
     CheckSummary,
@@ -97,6 +103,8 @@ from quadwalk.edit.schemas import (
     PathInfo,
     RenderJobInfo,
     RenderRequest,
+    RigInfo,
+    RigWalkRequest,
     RouteInfo,
     RouteRequest,
     WalkRequest,
@@ -131,7 +139,7 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     415: {"model": ApiError, "description": "the body is not Content-Type: application/json"},
 }
 NOT_FOUND: dict[int | str, dict[str, Any]] = {
-    404: {"model": ApiError, "description": "no such example or render job"}
+    404: {"model": ApiError, "description": "no such example, render job or rig"}
 }
 WORK_LIMIT: dict[int | str, dict[str, Any]] = {
     422: {"model": ApiError, "description": "the request asks more work than the server allows"}
@@ -243,7 +251,7 @@ def create_app(
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     for router in (
         pages_router(), examples_router(), path_router(), walk_router(), render_router(),
-        route_router(),
+        route_router(), rig_router(),
     ):  # fmt: skip
         app.include_router(router)
     return app
@@ -273,6 +281,7 @@ def _set_state(
     app.state.initial = initial
     app.state.start = initial if initial is not None else _example_doc("fig2")
     app.state.meshes = _MeshCache()
+    app.state.rigs = RigStore(folder / "rigs", limits.max_rigs)
 
 
 def _openapi(app: FastAPI) -> dict[str, Any]:
@@ -282,7 +291,7 @@ def _openapi(app: FastAPI) -> dict[str, Any]:
             title=app.title, version=app.version, summary=app.summary, routes=app.routes
         )
         comps = schema.setdefault("components", {}).setdefault("schemas", {})
-        for model in (GraphDoc, WalkRequest, RenderRequest, RouteRequest):
+        for model in (GraphDoc, WalkRequest, RigWalkRequest, RenderRequest, RouteRequest):
             s = model.model_json_schema(ref_template="#/components/schemas/{model}")
             comps.update(s.pop("$defs", {}))
             comps[model.__name__] = s
@@ -439,14 +448,21 @@ def walk_router() -> APIRouter:
 
     @router.post(
         "/api/walk",
-        summary="Walk the dog: the animation as a skinned GLB",
+        summary="Walk the dog (or an uploaded rig): the animation as a skinned GLB",
         response_class=Response,
-        responses={200: {"content": {"model/gltf-binary": {}}}, **ERRORS},
-        openapi_extra=_body_doc(WalkRequest),
+        responses={200: {"content": {"model/gltf-binary": {}}}, **ERRORS, **NOT_FOUND},
+        openapi_extra=_body_doc(RigWalkRequest),
     )
     async def walk_endpoint(request: Request) -> Response:
-        spec = walk_spec(await _body(request))
-        glb, info = await run_in_threadpool(_glb_of, spec, request.app.state.meshes)
+        body = await _body(request)
+        state = request.app.state
+        if isinstance(body, dict) and "rig" in body:
+            rig_id, spec = rig_walk_spec(body)
+            stored = state.rigs.get(rig_id)
+            glb, info = await run_in_threadpool(rig_glb, stored, spec, state.rigs.folder)
+        else:
+            spec = walk_spec(body)
+            glb, info = await run_in_threadpool(_glb_of, spec, state.meshes)
         return Response(
             glb,
             media_type="model/gltf-binary",
@@ -557,6 +573,33 @@ def route_router() -> APIRouter:
         return await run_in_threadpool(
             lambda: route_doc(req, cancel=state.stopping, deadline=deadline)
         )
+
+    return router
+
+
+def rig_router() -> APIRouter:
+    """Rigs: upload a skinned glTF quadruped for ``/api/walk`` to walk."""
+    router = APIRouter()
+    body = {"content": {t: {"schema": {"type": "string", "format": "binary"}} for t in RIG_TYPES}}
+    upload_errors = {
+        **ERRORS,
+        400: {"model": ApiError, "description": "not a glTF rig, or no four legs found in it"},
+        413: {"model": ApiError, "description": f"the file is over the limit ({MAX_RIG_BYTES} B)"},
+        415: {"model": ApiError, "description": f"the body is not {' or '.join(RIG_TYPES)}"},
+    }
+
+    @router.post(
+        "/api/rig",
+        summary='Upload a skinned glTF (.glb) quadruped; /api/walk walks it with "rig": id',
+        response_model=RigInfo,
+        responses=upload_errors,
+        openapi_extra={"requestBody": {"required": True, **body}},
+    )
+    async def rig_endpoint(request: Request, name: str | None = None) -> Any:
+        state = request.app.state
+        data = await read_bytes(request, state.limits.max_rig_bytes)
+        stored = await run_in_threadpool(state.rigs.add, data, upload_name(name))
+        return stored.info
 
     return router
 
