@@ -140,6 +140,9 @@ class RigStore:
                 "chains": named,
                 "hip_height": round(float(prop.hip_height), 4),
                 "root": rig.names[int(np.flatnonzero(rig.parents < 0)[0])],
+                # The file's world axes -> quadwalk's: the rig walks the path in its own
+                # file's frame (turned to face its forward), and the page draws it there.
+                "frame": np.round(rig.frame, 12).tolist(),
                 "limits": rig_limits(rig, chains),
             }
         except InputError as e:
@@ -223,7 +226,7 @@ def rig_glb(stored: StoredRig, spec: WalkSpec, folder: FilePath) -> tuple[bytes,
         "size": 1.0,
         "laps": spec.laps,
         "report": None,
-        "rig": {k: stored.info[k] for k in ("rig", "name", "bones", "root", "hip_height")},
+        "rig": {k: stored.info[k] for k in ("rig", "name", "bones", "root", "hip_height", "frame")},
     }
     return data, info
 

@@ -96,6 +96,10 @@ class RigInfo(BaseModel):
     )
     hip_height: float = Field(description="metres, the plan's size")
     root: str = Field(description="the root bone")
+    frame: list[list[float]] = Field(
+        description="3x3: the file's world axes -> quadwalk's (x forward, y left, z up); "
+        "the walk comes back in the file's frame, the path's point p at frame^T p"
+    )
     limits: dict[str, Any] = Field(
         description="max_speed: fastest steady speed per gait on a line, m/s; "
         "min_turning_radius: {gait, speed m/s, radius m}, its tightest steady turn"

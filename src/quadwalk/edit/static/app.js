@@ -5,6 +5,8 @@
 //   POST /api/bvh    -> the same walk as BVH text
 //   POST /api/render -> a render job to poll, then its MP4
 //   POST /api/route  -> a path graph through the points clicked in route mode
+//   POST /api/rig    -> an uploaded .glb rig's id, bones, chains and limits; /api/walk with
+//                       "rig": id then answers that rig walking instead of the dog
 // Every error answer is {"error", "field", "circles", "tangents", "segments"} (and
 // /api/route's "obstacles"): the circles and obstacles (1-based) and tangents (0-based)
 // it names are drawn in red.
@@ -31,6 +33,7 @@ const state = {
   gait: "auto",
   size: 1.0,
   laps: 1.0,
+  rig: null, // the /api/rig answer of the uploaded rig that walks instead of the dog, or null
 };
 const editor = (window.quadwalkEditor = {
   ready: false, // true once the first dog has loaded in the 3D view
@@ -40,6 +43,7 @@ const editor = (window.quadwalkEditor = {
   pathProblem: null, // what that error names: {field, circles (1-based), tangents, segments}
   walkError: null,
   walkProblem: null,
+  rigError: null, // the message of the last refused rig upload
   job: null, // the MP4 render in progress or last finished: the server's status object
   check: null, // summary + metrics of the dog on screen
   requests: [], // {method, url, status, ms} of every API call
@@ -332,6 +336,12 @@ function walkRequest() {
   return { graph: state.doc, speed: state.profile || state.speed, gait: state.gait, size: state.size, laps: state.laps };
 }
 
+function walkBody() {
+  // the body of /api/walk: the dog's request, or the uploaded rig's (its own size)
+  if (!state.rig) return walkRequest();
+  return { graph: state.doc, speed: state.profile || state.speed, gait: state.gait, laps: state.laps, rig: state.rig.rig };
+}
+
 function requestWalk() {
   walkPromise = doWalk();
   return walkPromise;
@@ -341,7 +351,7 @@ async function doWalk() {
   const seq = ++walkSeq;
   if (walkAbort) walkAbort.abort();
   walkAbort = new AbortController();
-  const body = walkRequest(), key = JSON.stringify(body);
+  const body = walkBody(), key = JSON.stringify(body);
   $("loading").hidden = false;
   renderStatus();
   try {
@@ -380,7 +390,9 @@ function renderStatus() {
   if (route.on) return renderRouteStatus();
   if (editor.pathError) status(editor.pathError, "error");
   else if (editor.walkError) status(editor.walkError, "error");
+  else if (editor.rigError) status(editor.rigError, "error");
   else if (!$("loading").hidden) status("walking the dog…", "busy");
+  else if (editor.check && editor.check.rig) status(`ok: ${editor.check.rig.name} walks this path`, "ok");
   else if (editor.check) status(editor.check.report.ok ? "ok: the dog walks this path" : "the walk breaks a hard limit (see metrics)", editor.check.report.ok ? "ok" : "error");
   const p = editor.path, c = editor.check;
   const bits = [`${d.circles.length} circles`, d.closed ? "closed" : "open"];
@@ -1288,9 +1300,10 @@ $("download").addEventListener("click", async () => {
 $("dl-glb").addEventListener("click", async () => {
   // the GLB the 3D view plays, once it is the walk of the document as it is now
   await walkUpToDate();
-  if (!glb || glb.key !== JSON.stringify(walkRequest())) return job(`no GLB of this path: ${editor.pathError || editor.walkError || "the walk failed"}`, "error");
-  saveBlob(new Blob([glb.data], { type: "model/gltf-binary" }), "walk.glb");
-  job("downloaded walk.glb", "ok");
+  if (!glb || glb.key !== JSON.stringify(walkBody())) return job(`no GLB of this path: ${editor.pathError || editor.walkError || "the walk failed"}`, "error");
+  const name = state.rig ? `${state.rig.name.replace(/\.glb$/i, "")}_walk.glb` : "walk.glb";
+  saveBlob(new Blob([glb.data], { type: "model/gltf-binary" }), name);
+  job(`downloaded ${name}`, "ok");
 });
 
 $("dl-bvh").addEventListener("click", async () => {
@@ -1417,7 +1430,7 @@ function circleOutlines(doc) {
     const pts = [];
     for (let i = 0; i <= 96; i++) {
       const a = (i / 96) * 2 * Math.PI;
-      pts.push(new THREE.Vector3(c.center[0] + c.radius * Math.cos(a), 0.004, -(c.center[1] + c.radius * Math.sin(a))));
+      pts.push(toThree(c.center[0] + c.radius * Math.cos(a), c.center[1] + c.radius * Math.sin(a), 0.004));
     }
     g.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts), mat));
   }
@@ -1438,6 +1451,7 @@ function showDog(buffer, check) {
       if (model) { scene.remove(model); disposeTree(model); }
       if (extras) { scene.remove(extras); disposeTree(extras); }
       model = gltf.scene;
+      editor.check = check; // first: it says which ground frame the extras are drawn in
       extras = new THREE.Group();
       let skinned = null;
       model.traverse((o) => {
@@ -1451,8 +1465,13 @@ function showDog(buffer, check) {
         }
       });
       extras.add(circleOutlines(state.doc));
+      const rig = check && check.rig;
+      // a user's rig comes back as their file plus a clip: no path line in it, drawn here
+      if (rig && editor.path) extras.add(ribbon(pathPoints3d(editor.path.segments), 0.07 * viewScale(), 0.003, 0xe8590c));
       scene.add(model, extras);
-      rootBone = model.getObjectByName("spine_mid") || model.getObjectByName("root") || model;
+      rootBone = rig
+        ? model.getObjectByName(THREE.PropertyBinding.sanitizeNodeName(rig.root)) || (skinned ? skinned.skeleton.bones[0] : model)
+        : model.getObjectByName("spine_mid") || model.getObjectByName("root") || model;
       mixer = new THREE.AnimationMixer(model);
       const clip = gltf.animations[0];
       action = mixer.clipAction(clip);
@@ -1460,10 +1479,10 @@ function showDog(buffer, check) {
       action.time = frac * clip.duration;
       action.paused = !playing || scrubbing;
       mixer.update(0);
-      const first = !editor.ready;
+      const first = !editor.ready || recenter;
+      recenter = false;
       if (first) placeCamera();
       redraw();
-      editor.check = check;
       renderMetrics(check);
       editor.scene = {
         loads: editor.scene.loads + 1,
@@ -1472,6 +1491,7 @@ function showDog(buffer, check) {
         tracks: clip.tracks.length,
         duration: clip.duration,
         bytes: buffer.byteLength,
+        rig: rig ? rig.name : null,
       };
       $("scrub").max = clip.duration.toFixed(3);
       editor.ready = true;
@@ -1480,15 +1500,55 @@ function showDog(buffer, check) {
   });
 }
 
+// Our ground frame (x forward, y left, z up) -> the 3D view's (glTF: y up). The dog's GLB
+// is x, z, -y; a user's rig walks in its own file's frame, turned to face its forward,
+// whose axes the server sends (rig.frame: file -> ours, so ours -> file is its transpose).
+const DOG_FRAME = [[1, 0, 0], [0, 0, -1], [0, 1, 0]];
+const groundFrame = () => (editor.check && editor.check.rig ? editor.check.rig.frame : DOG_FRAME);
+function toThree(x, y, h) {
+  const F = groundFrame();
+  return new THREE.Vector3(F[0][0] * x + F[1][0] * y + F[2][0] * h, F[0][1] * x + F[1][1] * y + F[2][1] * h, F[0][2] * x + F[1][2] * y + F[2][2] * h);
+}
+function fromThree(v) {
+  const F = groundFrame();
+  return [F[0][0] * v.x + F[0][1] * v.y + F[0][2] * v.z, F[1][0] * v.x + F[1][1] * v.y + F[1][2] * v.z];
+}
+
+function pathPoints3d(segments) {
+  // the path's segments (our frame: x, y on the ground) as points in glTF's (x, -z)
+  const pts = [];
+  for (const seg of segments) {
+    const xy = seg.kind === "arc" ? arcPoints(seg) : [seg.start, seg.end];
+    for (const [x, y] of xy) pts.push(toThree(x, y, 0));
+  }
+  return pts;
+}
+
+// The view is framed for the dog of size 1 (hip ~0.5 m); a rig is framed for its own height,
+// a little wider (a small rig's boxes fill the view otherwise).
+const DOG_HIP_HEIGHT = 0.5, RIG_VIEW_MARGIN = 1.4;
+let recenter = false; // the next walk shown places the camera again (another animal)
+const viewScale = () => (state.rig ? Math.min(4, Math.max(0.15, (RIG_VIEW_MARGIN * state.rig.hip_height) / DOG_HIP_HEIGHT)) : 1);
+
 const dogPos = new THREE.Vector3(), fwd = new THREE.Vector3();
 function placeCamera() {
   // beside and a little ahead of the dog, looking at it
   model.updateMatrixWorld(true);
   rootBone.getWorldPosition(dogPos);
-  fwd.set(1, 0, 0).transformDirection(rootBone.matrixWorld).setY(0).normalize();
+  if (state.rig && action) {
+    // a rig's bones have their own axes: its heading is where its root goes next
+    const t = action.time, p0 = dogPos.clone();
+    action.time = Math.min(t + 0.2, action.getClip().duration); mixer.update(0); model.updateMatrixWorld(true);
+    rootBone.getWorldPosition(fwd).sub(p0).setY(0);
+    action.time = t; mixer.update(0); model.updateMatrixWorld(true);
+    if (fwd.lengthSq() < 1e-12) fwd.set(1, 0, 0);
+    fwd.normalize();
+  } else fwd.set(1, 0, 0).transformDirection(rootBone.matrixWorld).setY(0).normalize();
   const left = new THREE.Vector3(0, 1, 0).cross(fwd).normalize();
-  controls.target.set(dogPos.x, 0.4, dogPos.z);
-  camera.position.copy(dogPos).addScaledVector(left, 3.2).addScaledVector(fwd, 1.6).setY(1.5);
+  const k = viewScale();
+  controls.minDistance = 0.8 * k;
+  controls.target.set(dogPos.x, 0.4 * k, dogPos.z);
+  camera.position.copy(dogPos).addScaledVector(left, 3.2 * k).addScaledVector(fwd, 1.6 * k).setY(1.5 * k);
   controls.update();
   redraw();
 }
@@ -1518,11 +1578,11 @@ function frame() {
   if (model && rootBone && (moving || dirty)) {
     model.updateMatrixWorld(true);
     rootBone.getWorldPosition(dogPos);
-    editor.dog = [dogPos.x, -dogPos.z];
+    editor.dog = fromThree(dogPos);
     placeDogDot();
     if ($("follow").checked) {
       // move camera and target with the dog: the user's orbit offset stays
-      delta.set(dogPos.x, 0.4, dogPos.z).sub(controls.target);
+      delta.set(dogPos.x, 0.4 * viewScale(), dogPos.z).sub(controls.target);
       controls.target.add(delta);
       camera.position.add(delta);
     }
@@ -1575,11 +1635,13 @@ function renderHud() {
   if (!c || !action) return;
   // the time is on the scrubber; here the distance walked of the whole walk
   const laps = c.laps ?? 1, total = c.length * laps, s = (action.time / Math.max(c.duration, 1e-9)) * total;
-  const ok = c.report.ok;
-  const html = `<span class="big">${gaitAt(c, action.time)} · ${c.speed.toFixed(2)} m/s${c.speed_profile ? " mean" : ""}</span><br>` +
+  const ok = !!c.report && c.report.ok;
+  const html = (c.rig ? `<b>${escapeHtml(c.rig.name)}</b> · ${c.rig.bones} bones<br>` : "") +
+    `<span class="big">${gaitAt(c, action.time)} · ${c.speed.toFixed(2)} m/s${c.speed_profile ? " mean" : ""}</span><br>` +
     (c.gait === "auto" ? `gait chosen by speed (${[...new Set((c.gaits || []).map((g) => g[1]))].join(", ")})<br>` : "") +
     `s ≈ ${s.toFixed(1)} of ${total.toFixed(1)} m<br>` +
-    `metrics: <span class="${ok ? "ok" : "bad"}">${ok ? "all hard limits met" : "hard limit broken"}</span>`;
+    (c.report ? `metrics: <span class="${ok ? "ok" : "bad"}">${ok ? "all hard limits met" : "hard limit broken"}</span>`
+      : "metrics: the default dog's only (a rig is held to its own reach)");
   if (html !== hudText) { $("hud").innerHTML = html; hudText = html; }
 }
 
@@ -1627,6 +1689,72 @@ window.addEventListener("keydown", (ev) => {
   setPlaying(!playing);
 });
 
+// ---------------------------------------------------------------- a user's rig
+function escapeHtml(text) {
+  return String(text).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
+}
+
+function renderRig() {
+  const r = state.rig, info = $("rig-info");
+  if (r) {
+    const top = r.limits.max_speed, turn = r.limits.min_turning_radius;
+    info.textContent = `${r.name}: ${r.bones} bones, hip ${r.hip_height.toFixed(2)} m · fastest walk ${top.walk.toFixed(2)}, trot ${top.trot.toFixed(2)}, gallop ${top.gallop.toFixed(2)} m/s` +
+      (turn ? ` · tightest turn ${turn.radius.toFixed(2)} m at ${turn.speed.toFixed(2)} m/s` : "");
+    info.title = Object.entries(r.chains).map(([k, v]) => `${k}: ${v.join(" › ") || "—"}`).join("\n");
+  } else {
+    info.textContent = "the default dog";
+    info.title = "";
+  }
+  info.classList.toggle("bad", !!editor.rigError);
+  $("rig-default").hidden = !r;
+  $("size").disabled = !!r; // a rig walks at its own size
+  $("size").closest("label").title = r ? "a rig walks at its own size" : "";
+  for (const id of ["dl-bvh", "dl-mp4"]) {
+    // the dog's exports: for a rig, the command line (quadwalk walk --rig -o x.bvh)
+    $(id).disabled = !!r;
+  }
+}
+
+async function uploadRig(file) {
+  const url = `/api/rig?name=${encodeURIComponent(file.name)}`, t0 = performance.now();
+  const rec = { method: "POST", url, status: 0, ms: 0 };
+  editor.requests.push(rec);
+  editor.rigError = null;
+  status(`reading the rig ${file.name}…`, "busy");
+  $("rig-open").disabled = true;
+  try {
+    const res = await fetch(url, { method: "POST", body: file, headers: { "Content-Type": "model/gltf-binary" } });
+    rec.status = res.status;
+    rec.ms = Math.round(performance.now() - t0);
+    if (!res.ok) throw await apiError(res);
+    state.rig = await res.json();
+    editor.rigError = null;
+    recenter = true;
+    renderRig();
+    await requestWalk();
+  } catch (e) {
+    editor.rigError = `rig not loaded: ${e.message}`;
+    renderRig();
+    renderStatus();
+  } finally {
+    $("rig-open").disabled = false;
+  }
+}
+
+$("rig-open").addEventListener("click", () => $("rig-input").click());
+$("rig-input").addEventListener("change", (e) => {
+  const file = e.target.files && e.target.files[0];
+  e.target.value = ""; // the same file chosen again uploads again
+  if (file) uploadRig(file);
+});
+$("rig-default").addEventListener("click", () => {
+  state.rig = null;
+  editor.rigError = null;
+  recenter = true;
+  renderRig();
+  requestWalk();
+});
+
 // ---------------------------------------------------------------- for tests and scripts
 editor.toScreen = (x, y) => toScreen(x, y); // world metres -> pixels in the SVG
 editor.busy = () => pathBusy || !$("loading").hidden || walkTimer !== null || routeTimer !== null || route.busy;
@@ -1636,6 +1764,7 @@ editor.playing = () => !!action && !action.paused;
 editor.setDoc = (doc) => setDoc(doc); // load a document as the Open… button does
 editor.placeCamera = () => { if (model) placeCamera(); };
 editor.select = (i) => { state.selected = i; render(); renderPanel(); };
+editor.uploadRig = (file) => uploadRig(file); // a File or Blob with a name, as the Rig… button
 editor.history = () => ({ past: history.past.length, future: history.future.length });
 
 // ---------------------------------------------------------------- start
