@@ -507,7 +507,7 @@ def test_openapi_documents_every_endpoint_and_its_body(client: TestClient) -> No
     spec = client.get("/openapi.json").json()
     paths = spec["paths"]
     for url, model in (("/api/path", "GraphDoc"), ("/api/save", "GraphDoc"),
-                       ("/api/walk", "WalkRequest"), ("/api/check", "WalkRequest"),
+                       ("/api/walk", "RigWalkRequest"), ("/api/check", "WalkRequest"),
                        ("/api/bvh", "WalkRequest"), ("/api/render", "RenderRequest"),
                        ("/api/route", "RouteRequest")):  # fmt: skip
         body = paths[url]["post"]["requestBody"]["content"]["application/json"]["schema"]

@@ -17,7 +17,6 @@ its path in the server's folder.
 
 from __future__ import annotations
 
-import dataclasses
 import re
 import secrets
 import threading
@@ -76,13 +75,6 @@ async def read_bytes(request: Request, limit: int) -> bytes:
     return b"".join(chunks)
 
 
-def _one_line(e: InputError, file: FilePath, name: str) -> InputError:
-    # quadwalk.rig names the file it read: here that is the server's copy, which the user
-    # never saw; their name for it instead, on one line.
-    text = e.text().replace(str(file), name).splitlines()[0]
-    return InputError(text, field="rig")
-
-
 def rig_limits(rig: Any, chains: Any) -> dict[str, Any]:
     """The rig's own limits: fastest steady speed per gait (m/s, straight line) and its
     tightest steady turn (metres) walking at half its fastest walk."""
@@ -128,9 +120,9 @@ class RigStore:
         file = self.folder / f"{rig_id}.glb"
         file.write_bytes(data)
         try:
-            rig = read_rig(file)
+            # Messages name the upload as the user knows it, not the server's copy.
+            rig = read_rig(file, shown=name)
             chains = find_chains(rig)
-            rig = dataclasses.replace(rig, source=name)  # the rig's messages name the upload
             prop = measure(rig, chains).proportions
             named = chains.named(rig)
             info = {
@@ -145,9 +137,6 @@ class RigStore:
                 "frame": np.round(rig.frame, 12).tolist(),
                 "limits": rig_limits(rig, chains),
             }
-        except InputError as e:
-            file.unlink(missing_ok=True)
-            raise _one_line(e, file, name) from None
         except BaseException:
             file.unlink(missing_ok=True)
             raise

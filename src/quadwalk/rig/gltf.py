@@ -47,7 +47,9 @@ def _node_matrix(node: pygltflib.Node) -> NDArray[np.float64]:
     return compose(t, q, s)
 
 
-def read_rig(path: str | os.PathLike[str], *, forward: str | None = None) -> Rig:
+def read_rig(
+    path: str | os.PathLike[str], *, forward: str | None = None, shown: str | None = None
+) -> Rig:
     """The skeleton of a skinned .glb/.gltf file.
 
     Parameters
@@ -56,15 +58,17 @@ def read_rig(path: str | os.PathLike[str], *, forward: str | None = None) -> Rig
     forward : str or None
         The rig's facing axis in the file (``"z"``, ``"-z"``, ``"x"``, ...);
         default found from its legs.
+    shown : str or None
+        How messages (and ``Rig.source``) call the file; default its path.
 
     Raises
     ------
     InputError
         Unreadable file, no skin, a joint hierarchy broken by non-joint nodes.
     """
-    name = os.fspath(path)
+    name = shown or os.fspath(path)
     try:
-        doc = pygltflib.GLTF2().load(name)
+        doc = pygltflib.GLTF2().load(os.fspath(path))
     except FileNotFoundError:
         raise InputError(f"{name}: no such file") from None
     except Exception as e:  # pygltflib raises bare exceptions on bad files
