@@ -178,6 +178,10 @@ def test_few_rigs_kept_oldest_evicted_all_removed_at_shutdown(cat: Path) -> None
     r = walk(c, rig=ids[2], speed=0.4, gait="walk")
     assert r.status_code == 200 and r.content[:4] == b"glTF"
     assert sorted(p.stem for p in folder.glob("*")) == sorted(ids[1:])  # no walk left behind
+    # Evicted while its walk was being planned (its file gone under it): 404, not a 500.
+    (folder / f"{ids[1]}.glb").unlink()
+    r = walk(c, rig=ids[1], speed=0.4, gait="walk")
+    assert r.status_code == 404 and "replaced by newer uploads" in r.json()["error"]
     shutdown_app(c.app)
     assert not c.app.state.folder_path.exists()
 

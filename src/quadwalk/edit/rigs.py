@@ -197,6 +197,12 @@ def rig_glb(stored: StoredRig, spec: WalkSpec, folder: FilePath) -> tuple[bytes,
     try:
         write_gltf_clip(stored.file, motion, out)
         data = out.read_bytes()
+    except (OSError, InputError):
+        if stored.file.exists():
+            raise
+        # Evicted by newer uploads while this walk was planned: gone, as an unknown id.
+        raise LookupError(f"rig {stored.id!r} ({stored.name}) was replaced by newer uploads: "
+                          "upload it again") from None  # fmt: skip
     finally:
         out.unlink(missing_ok=True)
     tl = motion.plan.timeline
