@@ -37,7 +37,7 @@ def main(out: str) -> None:
         write_gltf_clip(src, motion, dst)
         names, P = file_fk(dst)
     idx = [names.index(n) for n in rig.names]
-    P = P[:, idx] @ rig.frame.T  # file frame -> quadwalk's (z up)
+    P = P[:, idx] @ rig.world.T  # the file's world -> quadwalk's (z up), the path's own
     legs = {b: leg.name for leg in chains.legs for b in leg.bones}
     colour = {"LF": "#d95f02", "LH": "#d95f02", "RF": "#1b9e77", "RH": "#1b9e77"}
     path = motion.plan.path

@@ -27,6 +27,10 @@ from quadwalk.rig import (
 from quadwalk.rig.chains import split_name
 from quadwalk.rig.skeleton import frame_rotation
 from quadwalk.walkspec import ReachError
+from gltf_tools import GLB, y_up_to_z_up
+from quadwalk.export.gltf import C as QUADWALK_TO_GLTF
+from quadwalk.export.gltf import export_gltf
+from quadwalk.path import build_path
 from rig_fixtures import bear_bones, build_rig, cat_bones, horse_bones, rigify_metarig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -178,7 +182,9 @@ def test_body_follows_the_path(driven: dict, name: str) -> None:
     _src, dst, rig, chains, motion = driven[name]
     names, P = file_fk(dst)
     spine = [names.index(rig.names[b]) for b in chains.spine]
-    q = P[:, spine] @ rig.frame.T  # quadwalk world, z up
+    # The file's own world as quadwalk's axes, glTF (x, y, z) -> (x, -z, y): the path must
+    # be there as designed, not turned by the way the rig faced at rest.
+    q = y_up_to_z_up(P[:, spine])
     # The body leans (eq. 5) about the ground line under it: follow each spine bone
     # down its leaned up axis, Rz(heading) Rx(lean) e_z, to the ground.
     h, lean = motion.plan.heading, motion.plan.lean
@@ -191,6 +197,55 @@ def test_body_follows_the_path(driven: dict, name: str) -> None:
     centre = ground.mean(axis=1)
     # And it goes round: the body covers the whole figure.
     assert np.ptp(centre[:, 0]) > 5.0
+
+
+@pytest.fixture(scope="module")
+def dog_glb(tmp_path_factory: pytest.TempPathFactory) -> GLB:
+    """The default dog round Fig. 2 as its .glb (export.gltf), read back with pygltflib."""
+    out = tmp_path_factory.mktemp("dog") / "dog.glb"
+    export_gltf(quadwalk.walk(quadwalk.load_path_graph(FIG2), speed=0.7, gait="walk", fps=30), out)
+    return GLB(out)
+
+
+@pytest.mark.parametrize("name", ["cat", "horse"])
+def test_the_rig_walks_the_path_where_the_default_dogs_glb_puts_it(
+    driven: dict, dog_glb: GLB, name: str
+) -> None:
+    """The cat faces +Z in its file and the horse -Z: both walk Fig. 2 at the path's own
+    (x, y), glTF (x, ., -y), where the dog's .glb draws it, and set off along its heading."""
+    _src, dst, rig, chains, motion = driven[name]
+    np.testing.assert_allclose(rig.world, QUADWALK_TO_GLTF.T, atol=1e-12)
+    path = build_path(quadwalk.load_path_graph(FIG2))
+    # The dog's .glb: its path line, glTF -> quadwalk, lies on the graph's own points.
+    line = dog_glb.doc.meshes[dog_glb.doc.nodes[dog_glb.node_index("path")].mesh]
+    line_pts = y_up_to_z_up(dog_glb.accessor(line.primitives[0].attributes.POSITION))
+    assert path.nearest(line_pts[:, :2])[1].max() < 1e-4
+    # The rig's .glb by FK of the file alone: spine, root and leg tops, glTF -> quadwalk.
+    f = GLB(dst)
+    _, _, P = f.animated_world()
+    nodes = [n.name for n in f.doc.nodes]
+    root = nodes.index(rig.names[int(np.flatnonzero(rig.parents < 0)[0])])
+    spine = y_up_to_z_up(P[:, [nodes.index(rig.names[b]) for b in chains.spine]])
+    tops = y_up_to_z_up(P[:, [nodes.index(rig.names[leg.top]) for leg in chains.legs]])
+    # Down the leaned up axis (eq. 5) to the ground, as in test_body_follows_the_path.
+    h, lean = motion.plan.heading, motion.plan.lean
+    up = np.stack([np.sin(h) * np.sin(lean), -np.cos(h) * np.sin(lean), np.cos(lean)], -1)
+    ground = spine[..., :2] - (spine[..., 2] / up[:, None, 2])[..., None] * up[:, None, :2]
+    ground = ground.reshape(-1, 2)
+    s_near, dist = path.nearest(ground)  # the graph's own points, the same coordinates
+    assert dist.max() < 0.05, f"{name}: the spine is {dist.max():.3f} m off the path"
+    np.testing.assert_allclose(path.evaluate(s_near).position, ground, atol=0.05)
+    dist, _ = cKDTree(line_pts[:, :2]).query(ground)
+    assert dist.max() < 0.05, f"{name}: the body is {dist.max():.3f} m off the dog's path line"
+    assert np.ptp(ground[:, 0]) > 5.0 and np.ptp(ground[:, 1]) > 2.0  # all round the figure
+    s = motion.plan.timeline.s
+    root_xy = y_up_to_z_up(P[:, root])[:, :2]
+    assert path.nearest(root_xy)[1].max() < 0.15  # the root rides the path too (ahead of hips)
+    # At the first frame it faces along the path's start heading (hips to shoulders).
+    fwd = tops[0, :2, :2].mean(axis=0) - tops[0, 2:, :2].mean(axis=0)
+    h0 = float(path.evaluate(np.array([s[0]])).heading[0])
+    off = np.degrees(np.angle(np.exp(1j * (np.arctan2(fwd[1], fwd[0]) - h0))))
+    assert abs(off) < 5.0, f"{name} sets off {off:.1f} degrees off the path's heading"
 
 
 def test_file_untouched_but_for_one_clip(driven: dict) -> None:
@@ -331,8 +386,11 @@ def test_blender_rest_matrices_and_pose(driven: dict) -> None:
     for b, p in enumerate(brig.parents):
         rel = M[b] if p < 0 else np.linalg.inv(M[p]) @ M[b]
         pose[:, b] = (rel if p < 0 else pose[:, p] @ rel) @ basis[:, b]
-    feet = pose[:, [leg.foot for leg in chains.legs]][..., :3, 3] @ Rb.T
+    # The armature's space is quadwalk's world (Z up): the feet land where the path
+    # puts them, not turned by the rig's -Y facing.
+    feet = pose[:, [leg.foot for leg in chains.legs]][..., :3, 3]
     assert np.abs(feet - motion.foot_world).max() < 1e-6
+    np.testing.assert_allclose(brig.placed[:3, :3], np.eye(3), atol=1e-12)
 
 
 def test_lean_leading_head_and_joint_limits_on_a_circle(driven: dict) -> None:
@@ -402,5 +460,5 @@ def test_plantigrade_soles_stay_flat(tmp_path: Path) -> None:
     feet = [names.index(rig.names[leg.foot]) for leg in chains.legs]
     assert stance_slide(P[:, feet], motion.contact) <= 1e-3
     assert stance_slide(P[:, ankles], motion.contact) <= 1e-3
-    height = (P[:, ankles] @ rig.frame.T)[..., 2]
+    height = y_up_to_z_up(P[:, ankles])[..., 2]
     assert height.min() > 0.03  # the ankles (rest height 0.06-0.08 m) stay above the ground

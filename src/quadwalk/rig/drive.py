@@ -240,8 +240,8 @@ class RigMotion:
 def world_transforms(
     rig: Rig, local_rotation: NDArray[np.float64], root_translation: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Forward kinematics in quadwalk's world: (F, B, 4) rotations and (F, 3) root
-    translation -> (F, B, 4, 4) bone transforms."""
+    """Forward kinematics in quadwalk's world as the file places it (``rig.placed``):
+    (F, B, 4) rotations and (F, 3) root translation -> (F, B, 4, 4) bone transforms."""
     F, B = local_rotation.shape[:2]
     t = np.broadcast_to(rig.rest_translation, (F, B, 3)).copy()
     roots = rig.parents < 0
@@ -249,7 +249,7 @@ def world_transforms(
     L = compose(t, local_rotation, np.broadcast_to(rig.rest_scale, (F, B, 3)))
     W = np.empty_like(L)
     for b, p in enumerate(rig.parents):
-        W[:, b] = (rig.base if p < 0 else W[:, p]) @ L[:, b]
+        W[:, b] = (rig.placed if p < 0 else W[:, p]) @ L[:, b]
     return W
 
 
@@ -529,7 +529,9 @@ def pose(
     Rw = np.empty((B, F, 3, 3))
     Pw = np.empty((B, F, 3))
     Q = np.empty((B, F, 4))
-    base_R = _unit_rotation(rig.base[:3, :3])
+    # The root is written through ``placed``, not ``base``: the planned coordinates are
+    # the path's own, which the file's world must keep (no turn back by the rig's facing).
+    base_R = _unit_rotation(rig.placed[:3, :3])
     local_R0 = _unit_rotation(rig.rest_local[:, :3, :3])
 
     def fk(solve: bool) -> None:
@@ -568,11 +570,11 @@ def pose(
     drop = trunk_drop(geo, effector - tops, up, tl.fps)
     root_pos -= drop[:, None] * up
     fk(solve=True)
-    # Root space translation: undo base (a similarity) on the root's world position.
-    inv = np.linalg.inv(rig.base)
+    # Root space translation: undo placed (a similarity) on the root's world position.
+    inv = np.linalg.inv(rig.placed)
     root_t = root_pos @ inv[:3, :3].T + inv[:3, 3]
-    frame = rig.frame
-    assert frame is not None
+    world = rig.world
+    assert world is not None
     return RigMotion(
         rig,
         chains,
@@ -580,7 +582,7 @@ def pose(
         np.ascontiguousarray(np.swapaxes(Q, 0, 1)),
         root_t,
         plan.feet.contact.copy(),
-        target @ frame,  # quadwalk -> file: frame^T v
+        target @ world,  # quadwalk -> file: world^T v
         target,
         fold,
         plan,

@@ -108,7 +108,12 @@ def read_rig(path: str | os.PathLike[str], *, forward: str | None = None) -> Rig
     base = np.eye(4)
     base[:3, :3] = frame_rotation("y", "z")
     base = base @ P
-    rig = Rig(tuple(names), parents, t, q, s, base, tuple(order), name, frame_rotation("y", "z"))
+    # The walk is written in glTF's world as quadwalk (x, y, z) = glTF (x, -z, y), the
+    # Y-up -> Z-up of quadwalk.export.gltf: Blender's importer then shows the path where
+    # it was designed, whatever way the rig faces at rest.
+    world = frame_rotation("y", "x")
+    frame = frame_rotation("y", "z")
+    rig = Rig(tuple(names), parents, t, q, s, base, tuple(order), name, frame, world)
     from quadwalk.rig.chains import facing
 
     if forward is None:

@@ -2,14 +2,19 @@
 
 A :class:`Rig` keeps each bone's rest transform exactly as its file has it
 (translation, rotation (x, y, z, w), scale in the parent bone's frame) and
-one similarity ``base`` from the root bones' parent space to quadwalk's world
-(x forward, y left, z up, metres). Animation is written back in the file's
-own convention: local rotations in each bone's parent frame, a translation
-of the root bones in their parent's space.
+one similarity ``base`` from the root bones' parent space to the frame the
+walk is planned in: quadwalk's axes (x forward, y left, z up, metres) with
+the rig turned to face +x at rest. Animation is written back in the file's
+own convention (local rotations in each bone's parent frame, a translation
+of the root bones in their parent's space) through ``placed``, the same map
+without that turn: the file's world axes as quadwalk's (``world``), so a path
+point (x, y) lands at the file's own world (x, y) whichever way the rig faces
+at rest, where the default dog's .glb puts it.
 
 Frames handled by :func:`rig_from_rest_matrices` and :func:`frame_rotation`:
-glTF is +Y up and faces +Z by convention; a Blender armature is Z up and a
-Rigify meta-rig faces -Y.
+glTF is +Y up (quadwalk (x, y, z) = glTF (x, -z, y), as
+:mod:`quadwalk.export.gltf` writes) and faces +Z by convention; a Blender
+armature is Z up (its axes are quadwalk's) and a Rigify meta-rig faces -Y.
 """
 
 from __future__ import annotations
@@ -105,15 +110,19 @@ class Rig:
         Rest rotation (x, y, z, w) in the parent bone's frame.
     rest_scale : array, shape (B, 3)
     base : array, shape (4, 4)
-        Root space -> quadwalk world (z up, +x forward, metres).
+        Root space -> the planning frame: quadwalk's axes (z up, metres), the
+        rig turned to face +x at rest.
     nodes : tuple of int, length B
         glTF node index of each bone (-1 when not from a glTF file).
     source : str
         Where the rig came from (for messages).
     frame : array, shape (3, 3) or None
-        The file's world axes -> quadwalk's (``foot_target`` and other world
-        outputs are given back in the file's frame with it); default ``base``'s
-        rotation.
+        The file's world axes -> the planning frame (the facing turn
+        included); default ``base``'s rotation.
+    world : array, shape (3, 3) or None
+        The file's world axes -> quadwalk's world, without the facing turn:
+        where the walk is written (``placed``; ``foot_target`` and other world
+        outputs are given back in the file's world with it). Default ``frame``.
     """
 
     names: tuple[str, ...]
@@ -125,11 +134,14 @@ class Rig:
     nodes: tuple[int, ...] = ()
     source: str = "rig"
     frame: NDArray[np.float64] | None = None
+    world: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         if self.frame is None:
             A = self.base[:3, :3]
             object.__setattr__(self, "frame", A / np.cbrt(np.linalg.det(A)))
+        if self.world is None:
+            object.__setattr__(self, "world", self.frame)
         B = len(self.names)
         if B == 0:
             raise InputError(f"{self.source}: the rig has no bones")
@@ -153,8 +165,21 @@ class Rig:
         return compose(self.rest_translation, self.rest_rotation, self.rest_scale)
 
     @cached_property
+    def placed(self) -> NDArray[np.float64]:
+        """Root space -> quadwalk's world as the file places it, shape (4, 4).
+
+        ``base`` with its facing turn undone, ``world @ frame.T`` (a turn about
+        z) after it: the map the motion is written back through, so the planned
+        path coordinates are the file's own world coordinates.
+        """
+        assert self.world is not None and self.frame is not None
+        E = np.eye(4)
+        E[:3, :3] = self.world @ self.frame.T
+        return E @ self.base
+
+    @cached_property
     def rest_world(self) -> NDArray[np.float64]:
-        """Rest transforms in quadwalk's world (``base`` applied), shape (B, 4, 4)."""
+        """Rest transforms in the planning frame (``base`` applied), shape (B, 4, 4)."""
         W = np.empty((len(self), 4, 4))
         for b, p in enumerate(self.parents):
             W[b] = (self.base if p < 0 else W[p]) @ self.rest_local[b]
@@ -162,7 +187,7 @@ class Rig:
 
     @property
     def rest_positions(self) -> NDArray[np.float64]:
-        """Bone heads at rest in quadwalk's world, shape (B, 3), metres."""
+        """Bone heads at rest in the planning frame, shape (B, 3), metres."""
         return self.rest_world[:, :3, 3]
 
     @cached_property
@@ -193,7 +218,10 @@ class Rig:
         return out
 
     def turned(self, rotation: NDArray[np.float64]) -> Rig:
-        """The same rig with ``rotation`` (3, 3) applied after ``base``."""
+        """The same rig planned with ``rotation`` (3, 3) applied after ``base``.
+
+        ``world`` (and so where the walk lands in the file) does not change.
+        """
         R = np.eye(4)
         R[:3, :3] = rotation
         return replace(self, base=R @ self.base, frame=rotation @ self.frame)
@@ -206,6 +234,7 @@ def rig_from_rest_matrices(
     *,
     up: str | ArrayLike = "z",
     forward: str | ArrayLike | None = "-y",
+    world: ArrayLike | None = None,
     source: str = "armature",
 ) -> Rig:
     """A rig from bones' rest matrices in one common (armature) space.
@@ -227,6 +256,10 @@ def rig_from_rest_matrices(
     up, forward : str or array, shape (3,)
         The armature space's up and the rig's facing direction (None: found
         from the legs, :func:`quadwalk.rig.chains.facing`).
+    world : array, shape (3, 3), optional
+        Armature space axes -> quadwalk's world (where the walk is written);
+        default :func:`frame_rotation` ``(up, "x")`` (``(up, "y")`` when up
+        is along x): the identity for Blender's Z up, whatever the facing.
     """
     names = tuple(str(n) for n in names)
     par = np.asarray(parents, dtype=np.intp).reshape(-1)
@@ -251,7 +284,15 @@ def rig_from_rest_matrices(
     u = axis_vector(up, "up")
     probe = forward if forward is not None else (np.eye(3)[np.argmin(np.abs(u))])
     base[:3, :3] = frame_rotation(u, probe)
-    rig = Rig(names, par, t, q, s, base, tuple([-1] * B), source)
+    if world is None:
+        W = frame_rotation(u, "y" if abs(u[0]) > 0.9 else "x")
+    else:
+        W = np.asarray(world, dtype=float).reshape(3, 3)
+        if not np.allclose(W @ W.T, np.eye(3), atol=1e-6) or np.linalg.det(W) < 0:
+            raise InputError(f"{source}: world must be a rotation matrix, got {W.tolist()}")
+        if not np.allclose(W @ u, [0.0, 0.0, 1.0], atol=1e-6):
+            raise InputError(f"{source}: world must take up {u.tolist()} to +z")
+    rig = Rig(names, par, t, q, s, base, tuple([-1] * B), source, world=W)
     if forward is None:
         from quadwalk.rig.chains import facing
 
