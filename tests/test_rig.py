@@ -14,7 +14,11 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 import quadwalk
+from gltf_tools import GLB, y_up_to_z_up
 from quadwalk.errors import InputError
+from quadwalk.export.gltf import C as QUADWALK_TO_GLTF
+from quadwalk.export.gltf import export_gltf
+from quadwalk.path import build_path
 from quadwalk.rig import (
     blender_pose,
     drive,
@@ -27,10 +31,6 @@ from quadwalk.rig import (
 from quadwalk.rig.chains import split_name
 from quadwalk.rig.skeleton import frame_rotation
 from quadwalk.walkspec import ReachError
-from gltf_tools import GLB, y_up_to_z_up
-from quadwalk.export.gltf import C as QUADWALK_TO_GLTF
-from quadwalk.export.gltf import export_gltf
-from quadwalk.path import build_path
 from rig_fixtures import bear_bones, build_rig, cat_bones, horse_bones, rigify_metarig
 
 ROOT = Path(__file__).resolve().parents[1]
