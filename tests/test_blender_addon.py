@@ -21,7 +21,6 @@ import pytest
 from blender_tools import ROOT, build_rig, require_bpy, run_blender, session_rig_dir
 from quadwalk.blender import write_addon
 from quadwalk.path import build_path, load_path_graph
-from quadwalk.rig.skeleton import frame_rotation
 
 FIG2 = ROOT / "examples" / "fig2.json"
 GAIT, FPS, LAPS = "walk", 30, 0.25
@@ -142,12 +141,20 @@ def test_stance_feet_stay_planted_in_blenders_evaluation(baked: dict[str, np.nda
 def test_the_body_moves_along_the_path(baked: dict[str, np.ndarray]) -> None:
     names = list(baked["names"])
     tops = [names.index(t) for t in baked["tops"]]
-    # the body: the mean of the four leg roots (shoulder and hip joints), on the ground, in
-    # quadwalk's world: the armature faces -Y (Blender's front view), the walk starts along +x
-    body = baked["pose_world"][:, tops][..., :3, 3].mean(axis=1) @ frame_rotation("z", "-y").T
+    # the body: the mean of the four leg roots (shoulder and hip joints), in Blender's world
+    # as it is: the path's own (x, y), though the armature faces -Y (Blender's front view)
+    top = baked["pose_world"][:, tops][..., :3, 3]
+    body = top.mean(axis=1)
     path = build_path(load_path_graph(FIG2))
     s, dist = path.nearest(body[:, :2])
     assert dist.max() < 0.05, f"body off the path by {dist.max():.3f} m"
+    np.testing.assert_allclose(path.evaluate(s).position, body[:, :2], atol=0.05)
+    # the baked root bone rides the path too, and the rig sets off along the path's heading
+    root = list(baked["parents"]).index(-1)
+    assert path.nearest(baked["pose_world"][:, root, :2, 3])[1].max() < 0.15
+    fwd = top[0, :2, :2].mean(axis=0) - top[0, 2:, :2].mean(axis=0)
+    off = np.angle(np.exp(1j * (np.arctan2(fwd[1], fwd[0]) - path.evaluate(s[:1]).heading[0])))
+    assert abs(np.degrees(off)) < 5.0, f"sets off {np.degrees(off):.1f} degrees off the path"
     walked = np.ptp(np.unwrap(s, period=path.total_length))
     speed = float(baked["speed"])
     assert walked == pytest.approx(speed * (len(baked["frames"]) - 1) / FPS, rel=0.05)

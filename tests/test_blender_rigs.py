@@ -116,8 +116,6 @@ FPS, LAPS = 30.0, 0.3
 SPEED = {"wolf": 0.6, "horse": 0.5, "dachshund": 0.5, "bones": 0.5}
 #: Every how many frames Blender's skinned mesh is read back.
 MESH_STEP = 3
-#: Blender's world to glTF's: (x, y, z) -> (x, z, -y).
-BLENDER_TO_GLTF = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -125,8 +123,8 @@ class Driven:
     """A rig walked by ``quadwalk walk --rig`` and its output evaluated in Blender.
 
     ``feet`` and ``tops`` are the leg chains' last and first bones (LF RF LH RH);
-    ``to_world`` (3, 3) turns Blender's world into quadwalk's (the rig's file
-    frame, glTF, made to face +x); ``anim`` is the same walk written as .npz.
+    ``anim`` is the same walk written as .npz. Blender's world is quadwalk's, the
+    path graph's own (x, y): no turn by the way the rig faces (the wolf, -Y).
     """
 
     built: BuiltRig
@@ -135,7 +133,6 @@ class Driven:
     anim: Animation
     feet: tuple[str, ...]
     tops: tuple[str, ...]
-    to_world: np.ndarray
     seconds: float
 
 
@@ -167,7 +164,6 @@ def driven(rigs: dict[str, BuiltRig], tmp_path_factory: pytest.TempPathFactory) 
             anim=anim,
             feet=feet,
             tops=tops,
-            to_world=np.asarray(qrig.frame) @ BLENDER_TO_GLTF,
             seconds=seconds,
         )
     return out
@@ -231,7 +227,7 @@ def test_the_skin_under_each_foot_stays_planted_in_stance(driven: dict, kind: st
 @pytest.mark.parametrize("kind", list(SPEED))
 def test_blender_puts_the_feet_where_quadwalk_planned_them(driven: dict, kind: str) -> None:
     d: Driven = driven[kind]
-    feet = np.stack([d.ev.head(f) for f in d.feet], axis=1) @ d.to_world.T
+    feet = np.stack([d.ev.head(f) for f in d.feet], axis=1)  # Blender's world as it is
     np.testing.assert_allclose(feet, d.anim.foot_position, atol=1e-4)
 
 
@@ -241,7 +237,9 @@ def test_the_body_follows_the_path_over_arcs_and_lines(driven: dict, kind: str) 
     path = build_path(load_path_graph(FIG2))
     # the body: the mean of the four leg roots (shoulders and hips), brought to the
     # ground along its up axis, which the lean of eq. 5 (the .npz's) tilts into the turn
-    body = np.mean([d.ev.head(t) for t in d.tops], axis=0) @ d.to_world.T
+    # in Blender's world as it is: the path's (x, y) there, whichever way the rig faced
+    tops = np.stack([d.ev.head(t) for t in d.tops], axis=1)
+    body = tops.mean(axis=1)
     s, _ = path.nearest(body[:, :2])
     h = path.evaluate(s).heading
     left = np.stack([-np.sin(h), np.cos(h)], axis=-1)
@@ -255,6 +253,11 @@ def test_the_body_follows_the_path_over_arcs_and_lines(driven: dict, kind: str) 
     assert walked == pytest.approx(SPEED[kind] * d.anim.time[-1], rel=0.05)
     labels = {path.labels[i] for i in np.searchsorted(path.s0, s, side="right") - 1}
     assert any(x.startswith("A") for x in labels) and any(x.startswith("L") for x in labels)
+    # and it sets off facing along the path (hips to shoulders), not along its rest facing
+    fwd = tops[0, :2, :2].mean(axis=0) - tops[0, 2:, :2].mean(axis=0)
+    h0 = float(path.evaluate(s[:1]).heading[0])
+    off = np.degrees(np.angle(np.exp(1j * (np.arctan2(fwd[1], fwd[0]) - h0))))
+    assert abs(off) < 5.0, f"{kind} sets off {off:.1f} degrees off the path's heading"
 
 
 @pytest.mark.parametrize("kind", list(SPEED))

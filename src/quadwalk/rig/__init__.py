@@ -31,8 +31,10 @@ Conventions: ``RigMotion.local_rotation`` (F, B, 4) is (x, y, z, w) in each
 bone's parent frame, the file's own convention (so it is also what glTF's
 node rotation takes); ``root_translation`` (F, 3) is the root bone's
 translation in its parent (root) space; ``foot_target`` (F, 4, 3) is in the
-file's world frame. A foot's contact point is the head of its leg's last
-bone (``Leg.foot``).
+file's world frame. The path lies in the file's world where it was designed,
+whichever way the rig faces at rest: a path point (x, y) is at glTF
+(x, ·, −y) and at a Blender armature's (x, y) (``Rig.world``, ``Rig.placed``).
+A foot's contact point is the head of its leg's last bone (``Leg.foot``).
 """
 
 from quadwalk.rig.chains import Chains, Leg, find_chains, load_rig_map
