@@ -9,6 +9,12 @@ into Blender's pose convention (a pose bone's armature-space matrix is
 ``P_parent · matrix_local_parent⁻¹ · matrix_local · T(location) ·
 R(rotation_quaternion)``, so rotations are relative to the rest pose and only
 the root is translated). Blender quaternions are (w, x, y, z).
+
+Where the walk lands: the path graph's (x, y) in the armature space (Z up,
+its axes quadwalk's, ``Rig.world`` the identity), whichever way the rig faces
+at rest; at frame 0 it faces along the path's start heading. The armature
+object's own transform carries that, so an armature at the origin, unrotated,
+walks the path where it was designed in Blender's world.
 """
 
 from __future__ import annotations
