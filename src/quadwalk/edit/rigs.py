@@ -132,9 +132,9 @@ class RigStore:
                 "chains": named,
                 "hip_height": round(float(prop.hip_height), 4),
                 "root": rig.names[int(np.flatnonzero(rig.parents < 0)[0])],
-                # The file's world axes -> quadwalk's: the rig walks the path in its own
-                # file's frame (turned to face its forward), and the page draws it there.
-                "frame": np.round(rig.frame, 12).tolist(),
+                # The file's world axes -> quadwalk's (rig.world, no facing turn): the rig
+                # walks the path where the path is in its file, and the page draws it there.
+                "frame": np.round(rig.world, 12).tolist(),
                 "limits": rig_limits(rig, chains),
             }
         except BaseException:

@@ -1501,8 +1501,8 @@ function showDog(buffer, check) {
 }
 
 // Our ground frame (x forward, y left, z up) -> the 3D view's (glTF: y up). The dog's GLB
-// is x, z, -y; a user's rig walks in its own file's frame, turned to face its forward,
-// whose axes the server sends (rig.frame: file -> ours, so ours -> file is its transpose).
+// is x, z, -y; a user's rig walks the path in its own file's world, whose axes the server
+// sends (rig.frame: file -> ours, so ours -> file is its transpose; glTF's: the dog's).
 const DOG_FRAME = [[1, 0, 0], [0, 0, -1], [0, 1, 0]];
 const groundFrame = () => (editor.check && editor.check.rig ? editor.check.rig.frame : DOG_FRAME);
 function toThree(x, y, h) {
