@@ -137,7 +137,7 @@ def test_the_rig_walks_the_path_in_the_preview(
     page.wait_for_timeout(500)
     b = np.array(editor(page, "e.dog"))
     assert np.linalg.norm(b - a) > 1.5, (a, b)
-    # ... on the path: the page maps the rig's file frame back to the ground (rig.frame = rig.world).
+    # ... on the path: the page maps the rig's file world back to the ground (rig.world).
     path = build_path(path_graph_from_dict(editor(page, "e.state.doc")))
     _, dist = path.nearest(np.stack([a, b]))
     assert np.abs(dist).max() < 0.15, dist
