@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from quadwalk.body.skeleton import dog_skeleton
+from quadwalk.body.skeleton import HIP_HEIGHT, dog_skeleton
 from quadwalk.budget import Budget, resolve, walk_memory
 from quadwalk.errors import InputError, Name
 from quadwalk.gait.patterns import AUTO, GAITS, Gait, get_gait, stride_length
@@ -28,7 +28,6 @@ from quadwalk.gait.select import AUTO_GAITS, check_gait_range
 from quadwalk.gait.speed import MAX_ACCELERATION, acceleration_along, check_acceleration
 from quadwalk.path.segments import Path
 
-HIP_HEIGHT = 0.37  # standing hip joint height, size 1, metres (for stride length)
 # Standing start and stop (open paths): the body speeds up and slows down at
 # this rate, from and to a slow stepping pace at which the legs settle.
 ACCELERATION = 1.0  # m/s^2

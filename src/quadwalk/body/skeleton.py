@@ -37,6 +37,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 LEGS = ("LF", "RF", "LH", "RH")
+#: Standing hip joint height of the size-1 dog, metres (the planners' stride length and
+#: Froude scaling use it; the rest pose below has the hip joints at this height).
+HIP_HEIGHT = 0.37
 FORE_BONES = ("scapula", "humerus", "radius", "metacarpus", "paw")
 HIND_BONES = ("femur", "tibia", "metatarsus", "paw")
 
@@ -169,8 +172,6 @@ class Proportions:
     @property
     def size(self) -> float:
         """Froude-equivalent size: hip height over the Labrador's (1 = Labrador)."""
-        from quadwalk.walkspec import HIP_HEIGHT  # here: walkspec imports this module
-
         return self.hip_height / HIP_HEIGHT
 
 

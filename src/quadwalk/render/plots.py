@@ -17,6 +17,7 @@ from quadwalk.constants import G
 from quadwalk.errors import InputError
 from quadwalk.path.graph import PathGraph, candidate_tangents
 from quadwalk.path.segments import Path
+from quadwalk.render.palette import LEG_COLORS
 from quadwalk.util import atomic_path
 
 if TYPE_CHECKING:
@@ -144,8 +145,6 @@ def save_figure(fig: Figure, out: str | FilePath) -> None:
 
 # ----------------------------------------------------------------- animation plots
 
-#: Leg colours: left warm, right cool; fore legs darker than hind legs.
-LEG_COLORS = {"LF": "#c0392b", "RF": "#1f5fa8", "LH": "#f39c12", "RH": "#31b5c9"}
 PLOT_KINDS = ("path", "footprints", "gait", "speed", "lean", "stride", "stick")
 
 

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from quadwalk.animation import Animation
-from quadwalk.render.plots import LEG_COLORS
+from quadwalk.render.palette import LEG_COLORS
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
