@@ -190,6 +190,7 @@ def pose_torso(
     axial: NDArray[np.intp],
     legs: NDArray[np.intp],
     shape: NDArray[np.float64],
+    still: NDArray[np.intp],
     Q: NDArray[np.float32],
     d: NDArray[np.float64],
     girdle: NDArray[np.float64],
@@ -202,7 +203,8 @@ def pose_torso(
     a reader of the saved file gets back), and, by forward kinematics of that
     spine, each foot target in its girdle's frame and the girdles' world
     rotations: the inputs of the leg IK (:mod:`quadwalk.body.ik`) and of
-    :func:`pose_legs`. Every other joint's rotation is set to the identity.
+    :func:`pose_legs`. The joints of ``still`` are set to the identity; the
+    legs' rows are left for :func:`pose_legs` to write.
 
     Parameters
     ----------
@@ -227,6 +229,8 @@ def pose_torso(
         (hind rows padded with -1).
     shape : array, shape (11,)
         Carriage constants: neck shares (3), tail wag (4), tail pitch (4).
+    still : array of int, shape (S,)
+        The joints that neither this kernel nor :func:`pose_legs` turns.
     Q : array of float32, shape (F, J, 4)
         Out: local rotations, quaternions (x, y, z, w).
     d : array, shape (3, 4, F)
@@ -248,7 +252,7 @@ def pose_torso(
     pitch = [_qy(shape[7 + k]) for k in range(4)]  # the tail's carriage: constant
     for f in range(len(heading)):
         h = heading[f]
-        for j in range(Q.shape[1]):
+        for j in still:
             _put(Q, f, j, (0.0, 0.0, 0.0, 1.0))
         q_root = _f32(_qmul(_qz(h), _qx(-lean[f])))
         fl = flex[f]
@@ -265,8 +269,10 @@ def pose_torso(
         # The libm's sine is odd and its cosine even, bit for bit: a rotation by minus
         # an angle is the other's conjugate, not two more calls.
         q_nod = _qy(nod)
-        _put(Q, f, axial[6], _qmul(_qz(shape[0] * head[f]), q_nod))
-        _put(Q, f, axial[7], _qz(shape[1] * head[f]))
+        q_n1 = _qz(shape[0] * head[f])
+        _put(Q, f, axial[6], _qmul(q_n1, q_nod))
+        # neck1 and neck2 take the same share: one sine and cosine for both.
+        _put(Q, f, axial[7], q_n1 if shape[1] == shape[0] else _qz(shape[1] * head[f]))
         _put(Q, f, axial[8], _qmul(_qz(shape[2] * head[f]), (0.0, -q_nod[1], 0.0, q_nod[3])))
         prev = spine[f, 3]
         for k in range(4):
@@ -311,8 +317,10 @@ def pose_torso(
 
 @jit
 def pose_legs(
-    alpha: NDArray[np.float64],
-    theta: NDArray[np.float64],
+    fore_alpha: NDArray[np.float64],
+    fore_theta: NDArray[np.float64],
+    hind_alpha: NDArray[np.float64],
+    hind_theta: NDArray[np.float64],
     yaw: NDArray[np.float64],
     girdle: NDArray[np.float64],
     legs: NDArray[np.intp],
@@ -322,12 +330,14 @@ def pose_legs(
 
     Parameters
     ----------
-    alpha : array, shape (4, F)
-        Each leg's abduction about its girdle's x axis, radians.
-    theta : array, shape (4, F, 4)
-        In-plane bone directions (:class:`quadwalk.body.ik.LegSolution`): fore
-        scapula, humerus, radius, metacarpus; hind femur, tibia, metatarsus
-        (the fourth ignored), radians.
+    fore_alpha, hind_alpha : array, shape (2, F)
+        Each fore (LF RF) and hind (LH RH) leg's abduction about its girdle's
+        x axis, radians.
+    fore_theta : array, shape (2, F, 4)
+        In-plane bone directions (:class:`quadwalk.body.ik.LegSolution`) of
+        scapula, humerus, radius, metacarpus, radians.
+    hind_theta : array, shape (2, F, 3)
+        The same of femur, tibia, metatarsus.
     yaw : array, shape (2, F)
         World heading of chest and pelvis, radians: the paws keep it.
     girdle : array, shape (F, 2, 4)
@@ -337,29 +347,33 @@ def pose_legs(
     Q : array of float32, shape (F, J, 4)
         Out: the leg joints' rows.
     """
-    for f in range(alpha.shape[1]):
+    for f in range(fore_alpha.shape[1]):
         # Paws keep their girdle's heading: one yaw for each pair of legs.
         yaws = (_qz(yaw[0, f]), _qz(yaw[1, f]))
         for li in range(4):
-            is_fore = li < 2
-            nb = 4 if is_fore else 3
             ix = legs[li]
-            q_a = _qx(alpha[li, f])
-            q_top = _qy(-theta[li, f, 0])
-            _put(Q, f, ix[0], _qmul(q_a, q_top))
-            if is_fore:
-                for b in range(1, nb):
-                    _put(Q, f, ix[b], _qy(-(theta[li, f, b] - theta[li, f, b - 1])))
-                q_end = _qy(-theta[li, f, nb - 1])
+            if li < 2:
+                th = fore_theta[li, f]
+                q_a = _qx(fore_alpha[li, f])
+                q_top = _qy(-th[0])
+                _put(Q, f, ix[0], _qmul(q_a, q_top))
+                for b in range(1, 4):
+                    _put(Q, f, ix[b], _qy(-(th[b] - th[b - 1])))
+                q_end = _qy(-th[3])
+                g, nb = 0, 4
             else:
+                th = hind_theta[li - 2, f]
+                q_a = _qx(hind_alpha[li - 2, f])
+                q_top = _qy(-th[0])
+                _put(Q, f, ix[0], _qmul(q_a, q_top))
                 # The metatarsus turns back by the tibia's angle (th_f - th_t is
                 # -(th_t - th_f) exactly), and ends parallel to the femur.
-                q_tib = _qy(-(theta[li, f, 1] - theta[li, f, 0]))
+                q_tib = _qy(-(th[1] - th[0]))
                 _put(Q, f, ix[1], q_tib)
                 _put(Q, f, ix[2], (0.0, -q_tib[1], 0.0, q_tib[3]))
                 q_end = q_top
+                g, nb = 1, 3
             # Keep the paw level with the girdle's heading, whatever the lean.
-            g = 0 if is_fore else 1
             qg = (girdle[f, g, 0], girdle[f, g, 1], girdle[f, g, 2], girdle[f, g, 3])
             x1, y1, z1, w1 = _qmul(_qmul(qg, q_a), q_end)
             q_inv = (x1 * -1.0, y1 * -1.0, z1 * -1.0, w1 * 1.0)

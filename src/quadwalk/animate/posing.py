@@ -33,8 +33,9 @@ TAIL_PITCH = (0.35, 0.10, 0.05, 0.0)  # tail carriage, radians (+ raises)
 TAIL_WAG = (0.12, 0.04, 0.04, 0.04)  # wag amplitude per tail joint, radians
 
 
-def _layout(sk: Skeleton) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """The kernel's joint indices: its axial joints (13,) and each leg's chain (4, 5)."""
+def _layout(sk: Skeleton) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
+    """The kernels' joint indices: the axial joints (13,), each leg's chain (4, 5)
+    and the joints that stay at the identity (S,)."""
     from quadwalk.kernels import AXIAL, FORE_CHAIN, HIND_CHAIN
 
     axial = np.array([sk.index(n) for n in AXIAL], np.intp)
@@ -42,7 +43,10 @@ def _layout(sk: Skeleton) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     for li, leg in enumerate(LEGS):
         chain = FORE_CHAIN if leg[1] == "F" else HIND_CHAIN
         legs[li, : len(chain)] = [sk.index(f"{leg}_{b}") for b in chain]
-    return axial, legs
+    # spine_mid (its local rotation is the identity) and any joint outside both lists.
+    turned = set(axial.tolist()) - {sk.index("spine_mid")} | set(legs[legs >= 0].tolist())
+    still = np.array([j for j in range(len(sk)) if j not in turned], np.intp)
+    return axial, legs, still
 
 
 def _carriage() -> NDArray[np.float64]:
@@ -77,7 +81,7 @@ def pose_compiled(p: Plan) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
     from quadwalk.kernels import pose_legs, pose_torso  # imports numba
 
     sk = p.skeleton
-    axial, legs = _layout(sk)
+    axial, legs, still = _layout(sk)
     F = len(p.heading)
     Q = np.empty((F, len(sk), 4), np.float32)
     d = np.empty((3, 4, F))
@@ -99,6 +103,7 @@ def pose_compiled(p: Plan) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
         axial,
         legs,
         _carriage(),
+        still,
         Q,
         d,
         girdle,
@@ -108,12 +113,8 @@ def pose_compiled(p: Plan) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
     swing = np.ascontiguousarray(p.feet.swing.T)
     fore = ik.fore_leg_ik(np.moveaxis(d[:, :2], 0, -1), np.sin(np.pi * swing[:2]) ** 2)
     hind = ik.hind_leg_ik(np.moveaxis(d[:, 2:], 0, -1))
-    alpha = np.concatenate([fore.alpha, hind.alpha])
-    theta = np.zeros((4, F, 4))
-    theta[:2] = fore.theta
-    theta[2:, :, :3] = hind.theta
     yaw = np.arctan2(heading_of[:, 0], heading_of[:, 1])
-    pose_legs(alpha, theta, yaw, girdle, legs, Q)
+    pose_legs(fore.alpha, fore.theta, hind.alpha, hind.theta, yaw, girdle, legs, Q)
     return Q, np.concatenate([fore.extension, hind.extension]).T
 
 
