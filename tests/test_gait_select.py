@@ -32,6 +32,21 @@ def test_hysteresis_switch() -> None:
     assert hysteresis(np.array([0.7, 0.8]), 1.0, 0.5, start=True).tolist() == [True, True]
 
 
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.sampled_from([0.0, 0.3, 0.5, 0.7, 1.0, 1.3]), max_size=40),
+    st.booleans(),
+)
+def test_hysteresis_is_the_switch_sample_by_sample(xs: list[float], start: bool) -> None:
+    # The definition, one sample at a time: on at >= up, off at <= down, else as it was.
+    state, want = start, []
+    for x in xs:
+        state = True if x >= 1.0 else False if x <= 0.5 else state
+        want.append(state)
+    got = hysteresis(np.array(xs, dtype=float), up=1.0, down=0.5, start=start)
+    assert got.dtype == bool and got.tolist() == want
+
+
 def test_auto_index_follows_the_froude_thresholds_up_and_down() -> None:
     fr = np.concatenate([np.linspace(0.05, 6.0, 3000), np.linspace(6.0, 0.05, 3000)])
     idx = auto_index(fr)

@@ -97,11 +97,15 @@ class GaitTrack:
 def hysteresis(x: NDArray[np.float64], up: float, down: float, start: bool) -> NDArray[np.bool_]:
     """A switch along ``x`` (shape (G,)): on where ``x >= up``, off where ``x <= down``,
     and as it last was in between (``start`` before any decision)."""
-    decided = np.where(x >= up, 1, np.where(x <= down, 0, -1))
-    last = np.where(decided >= 0, np.arange(len(x)), -1)
-    np.maximum.accumulate(last, out=last)
-    state = np.where(last >= 0, decided[np.maximum(last, 0)], int(start))
-    return state.astype(bool)
+    on = x >= up
+    decided = np.flatnonzero(on | (x <= down))
+    said = on[decided]
+    # The switch flips only where a decision differs from the one before: a few runs,
+    # written by one repeat instead of a forward fill over every sample.
+    flips = np.flatnonzero(said[1:] != said[:-1]) + 1
+    starts = np.concatenate([[0], decided[:1], decided[flips]])
+    state = np.concatenate([[start], said[:1], said[flips]])
+    return np.repeat(state, np.diff(np.append(starts, len(x))))
 
 
 def auto_index(fr: NDArray[np.float64]) -> NDArray[np.intp]:
