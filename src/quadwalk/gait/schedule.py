@@ -422,7 +422,10 @@ def foot_schedule(
         firsts.append(ks[0])
         tds.append(td)
         los.append(lo)
-    position[:, :, 2] = clearance * swing_bump(w)
+    # Stance feet (w = 0) stay on the ground; numpy's SIMD power takes a slow path
+    # for zeros, which most feet are, so the bump is taken of a stand-in there.
+    lifted = w > 0
+    position[:, :, 2] = np.where(lifted, clearance * swing_bump(np.where(lifted, w, 0.5)), 0.0)
     # Stance feet sit exactly on their foothold (blend = 0 gives a + 0 * (b - a),
     # which is a to the last bit).
     return FootSchedule(
