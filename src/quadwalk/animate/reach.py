@@ -32,7 +32,7 @@ def check_reach(plan: Plan, ratio: NDArray[np.float64]) -> None:
     The message names the segment, its radius, the speed and the limit that
     is broken (the dog's minimum turning radius or its fastest speed).
     """
-    bend = np.abs(spine_bend(plan)).max(axis=1)
+    bend = _largest_bend(plan)
     hi = JOINT_LIMITS["spine"][1]
     if not (ratio > MAX_EXTENSION).any() and not (bend > hi).any():
         return
@@ -76,6 +76,15 @@ def spine_bend(plan: Plan) -> NDArray[np.float64]:
     return np.column_stack(
         [y[:, 0] - plan.heading, y[:, 1] - y[:, 0], y[:, 2] - plan.heading, y[:, 3] - y[:, 2]]
     )
+
+
+def _largest_bend(plan: Plan) -> NDArray[np.float64]:
+    """``abs(spine_bend(plan)).max(axis=1)``, (F,), without the (F, 4) arrays."""
+    y, h = plan.spine_yaw, plan.heading
+    bend = np.abs(y[:, 0] - h)
+    for d in (y[:, 1] - y[:, 0], y[:, 2] - h, y[:, 3] - y[:, 2]):
+        np.maximum(bend, np.abs(d, out=d), out=bend)
+    return bend
 
 
 def leg_extension(plan: Plan) -> NDArray[np.float64]:
