@@ -97,17 +97,36 @@ def _two_link(
     ``bend`` = -1 puts the middle joint behind the line (elbow back),
     +1 in front of it (stifle forward). Returns theta1, theta2, reach ratio.
     """
+    if np.ndim(x) == 0 and np.ndim(z) == 0:  # one point: the in-place steps need arrays
+        t1, t2, ratio = _two_link(np.atleast_1d(x), np.atleast_1d(z), l1, l2, bend)
+        return t1[0], t2[0], ratio[0]
     D = np.hypot(x, z)
     ratio = D / (l1 + l2)
     # np.minimum/np.maximum are np.clip's numbers, several times faster on numpy 1.26.
-    Dc = np.minimum(np.maximum(D, abs(l1 - l2) * 1.0001), (l1 + l2) * MAX_EXTENSION)
-    line = np.arctan2(x, -z)
-    c = (l1 * l1 + Dc * Dc - l2 * l2) / (2 * l1 * Dc)
-    a = np.arccos(np.minimum(np.maximum(c, -1.0), 1.0))
-    t1 = line + bend * a
-    mx, mz = l1 * np.sin(t1), -l1 * np.cos(t1)
-    t2 = np.arctan2(x - mx, -(z - mz))
-    return t1, t2, ratio
+    Dc = np.maximum(D, abs(l1 - l2) * 1.0001)
+    np.minimum(Dc, (l1 + l2) * MAX_EXTENSION, out=Dc)
+    # The same operations in place (a few large temporaries instead of twenty):
+    # c = (l1^2 + Dc^2 - l2^2) / (2 l1 Dc), t1 = line + bend a.
+    t1 = np.arctan2(x, -z)
+    c = Dc * Dc
+    c += l1 * l1
+    c -= l2 * l2
+    Dc *= 2 * l1
+    c /= Dc
+    np.maximum(c, -1.0, out=c)
+    np.minimum(c, 1.0, out=c)
+    a = np.arccos(c, out=c)
+    a *= bend
+    t1 += a
+    # The middle joint (mx, mz) = l1 (sin t1, -cos t1); t2 aims from it at (x, z).
+    mx = np.sin(t1, out=Dc)
+    mx *= l1
+    mz = np.cos(t1, out=c)
+    mz *= -l1
+    np.subtract(x, mx, out=mx)
+    np.subtract(z, mz, out=mz)
+    np.negative(mz, out=mz)
+    return t1, np.arctan2(mx, mz, out=mx), ratio
 
 
 def fore_leg_ik(d: NDArray[np.float64], fold: NDArray[np.float64]) -> LegSolution:
