@@ -86,7 +86,7 @@ class LegSolution:
 def _plane(d: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
     """Abduction and in-plane (x, z) coordinates of girdle-frame vectors (..., 3)."""
     alpha = np.arctan2(d[..., 1], -d[..., 2])
-    return alpha, d[..., 0], -np.hypot(d[..., 1], d[..., 2])
+    return alpha, d[..., 0], np.negative(np.hypot(d[..., 1], d[..., 2]))
 
 
 def _two_link(
@@ -141,13 +141,32 @@ def fore_leg_ik(d: NDArray[np.float64], fold: NDArray[np.float64]) -> LegSolutio
     """
     L = FORE_LENGTHS
     alpha, x, z = _plane(d)
-    leg = np.arctan2(x, -z)
-    th_s = SCAPULA_SLOPE + SCAPULA_FOLLOW * leg
-    sx, sz = L["scapula"] * np.sin(th_s), -L["scapula"] * np.cos(th_s)
-    th_m = PASTERN_SLOPE - PASTERN_FOLD * fold
-    cx = x - L["metacarpus"] * np.sin(th_m)
-    cz = z + L["metacarpus"] * np.cos(th_m)
-    th_h, th_r, ratio = _two_link(cx - sx, cz - sz, L["humerus"], L["radius"], -1.0)
+    if np.ndim(x) == 0:  # one leg: the in-place steps below need arrays
+        one = fore_leg_ik(np.asarray(d, dtype=float)[None], np.atleast_1d(fold))
+        return LegSolution(
+            one.alpha[0], one.theta[0], one.extension[0], {k: v[0] for k, v in one.angles.items()}
+        )
+    # In place, the same operations as th_s = SCAPULA_SLOPE + SCAPULA_FOLLOW * atan2(x, -z),
+    # s = l_s (sin th_s, -cos th_s), th_m = PASTERN_SLOPE - PASTERN_FOLD * fold and
+    # c = (x, z) - l_m (sin th_m, -cos th_m): the scapula's and the metacarpus's ends.
+    th_s = np.arctan2(x, -z)
+    th_s *= SCAPULA_FOLLOW
+    th_s += SCAPULA_SLOPE
+    sx = np.sin(th_s)
+    sx *= L["scapula"]
+    sz = np.cos(th_s)
+    sz *= -L["scapula"]
+    th_m = np.multiply(fold, PASTERN_FOLD)
+    np.subtract(PASTERN_SLOPE, th_m, out=th_m)
+    cx = np.sin(th_m)
+    cx *= L["metacarpus"]
+    np.subtract(x, cx, out=cx)
+    cz = np.cos(th_m)
+    cz *= L["metacarpus"]
+    cz += z
+    cx -= sx
+    cz -= sz
+    th_h, th_r, ratio = _two_link(cx, cz, L["humerus"], L["radius"], -1.0)
     theta = np.stack([th_s, th_h, th_r, th_m], axis=-1)
     angles = {
         "abduction": alpha,
