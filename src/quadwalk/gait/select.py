@@ -160,9 +160,10 @@ def gait_track(
     fr = froude(speed, hip_height)
     if gait == AUTO:
         index = auto_index(fr)
-        used = np.unique(index)
-        gaits = [GAITS[AUTO_GAITS[i]] for i in used]
-        index = np.searchsorted(used, index)
+        # The gaits used, in AUTO_GAITS' order, by a count (np.unique would sort the grid).
+        used = np.bincount(index, minlength=len(AUTO_GAITS)) > 0
+        gaits = [GAITS[AUTO_GAITS[i]] for i in np.flatnonzero(used)]
+        index = (np.cumsum(used) - 1)[index]
     else:
         gaits = [get_gait(gait)]
         index = np.zeros(len(speed), dtype=np.intp)
