@@ -69,14 +69,20 @@ def pose(plans: Sequence[Plan]) -> tuple[list[NDArray[np.float32]], list[NDArray
     return [q for q, _ in out], [r for _, r in out]
 
 
+#: Frames posed at a time by :func:`pose_compiled`: the IK's temporaries and the
+#: block's rows of the rotations stay in the cache between the three passes.
+BLOCK = 4096
+
+
 def pose_compiled(p: Plan) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
-    """:func:`pose` of one plan by the compiled kernels, in three passes.
+    """:func:`pose` of one plan by the compiled kernels, in three passes a block of frames.
 
     The compiled :func:`~quadwalk.kernels.pose_torso` (axial joints, girdle
     forward kinematics, foot targets in the girdle frames), the leg IK of
     :mod:`quadwalk.body.ik` on whole arrays (numpy's vectorised ``arctan2``
     and ``arccos`` are many times faster than the C library's, which a
-    compiled loop calls), and the compiled :func:`~quadwalk.kernels.pose_legs`.
+    compiled loop calls), and the compiled :func:`~quadwalk.kernels.pose_legs`;
+    every step is per frame, so :data:`BLOCK` frames at a time give the same numbers.
     """
     from quadwalk.kernels import pose_legs, pose_torso  # imports numba
 
@@ -84,38 +90,47 @@ def pose_compiled(p: Plan) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
     axial, legs, still = _layout(sk)
     F = len(p.heading)
     Q = np.empty((F, len(sk), 4), np.float32)
-    d = np.empty((3, 4, F))
+    ratio = np.empty((F, 4))
     girdle = np.empty((F, 2, 4))
-    heading_of = np.empty((2, 2, F))
-    pose_torso(
-        p.heading,
-        p.lean,
-        p.timeline.phase,
-        np.ascontiguousarray(p.spine_yaw),
-        p.head_turn,
-        np.ascontiguousarray(p.tail_yaw),
-        gait_level(p),
-        p.flex,
-        p.feet.position,
-        root_position(p),
-        float(sk.size),
-        sk.offsets / sk.size,  # size-1 offsets; the kernel scales them
-        axial,
-        legs,
-        _carriage(),
-        still,
-        Q,
-        d,
-        girdle,
-        heading_of,
-    )
-    # The IK on (leg, frame) arrays whose components are contiguous blocks.
-    swing = np.ascontiguousarray(p.feet.swing.T)
-    fore = ik.fore_leg_ik(np.moveaxis(d[:, :2], 0, -1), np.sin(np.pi * swing[:2]) ** 2)
-    hind = ik.hind_leg_ik(np.moveaxis(d[:, 2:], 0, -1))
-    yaw = np.arctan2(heading_of[:, 0], heading_of[:, 1])
-    pose_legs(fore.alpha, fore.theta, hind.alpha, hind.theta, yaw, girdle, legs, Q)
-    return Q, np.concatenate([fore.extension, hind.extension]).T
+    spine, tail = np.ascontiguousarray(p.spine_yaw), np.ascontiguousarray(p.tail_yaw)
+    level, root, offsets = gait_level(p), root_position(p), sk.offsets / sk.size
+    carriage = _carriage()
+    swing = p.feet.swing.T
+    for lo in range(0, F, BLOCK):
+        b = slice(lo, min(F, lo + BLOCK))
+        n = b.stop - lo
+        d = np.empty((3, 4, n))
+        heading_of = np.empty((2, 2, n))
+        pose_torso(
+            p.heading[b],
+            p.lean[b],
+            p.timeline.phase[b],
+            spine[b],
+            p.head_turn[b],
+            tail[b],
+            level[b],
+            p.flex[b],
+            p.feet.position[b],
+            root[b],
+            float(sk.size),
+            offsets,  # size-1 offsets; the kernel scales them
+            axial,
+            legs,
+            carriage,
+            still,
+            Q[b],
+            d,
+            girdle[b],
+            heading_of,
+        )
+        # The IK on (leg, frame) arrays whose components are contiguous blocks.
+        fore = ik.fore_leg_ik(np.moveaxis(d[:, :2], 0, -1), np.sin(np.pi * swing[:2, b]) ** 2)
+        hind = ik.hind_leg_ik(np.moveaxis(d[:, 2:], 0, -1))
+        yaw = np.arctan2(heading_of[:, 0], heading_of[:, 1])
+        pose_legs(fore.alpha, fore.theta, hind.alpha, hind.theta, yaw, girdle[b], legs, Q[b])
+        ratio[b, :2] = fore.extension.T
+        ratio[b, 2:] = hind.extension.T
+    return Q, ratio
 
 
 def pose_numpy(plan: Plan) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
