@@ -377,7 +377,12 @@ def foot_schedule(
     leg_phase = np.empty((F, 4))
     position = np.empty((F, 4, 3))
     footholds, foothold_s, firsts, tds, los = [], [], [], [], []
-    steady = np.all(track.duty == track.duty[0]) and np.all(track.offsets == track.offsets[0])
+    # One gait's offsets are one row broadcast down the grid (stride 0): the same row,
+    # without comparing the broadcast element by element (~0.8 ms on a long walk).
+    off_g = track.offsets
+    steady = np.all(track.duty == track.duty[0]) and (
+        off_g.strides[0] == 0 or np.all(off_g == off_g[0])
+    )
     if steady:  # one gait: every step alike, found for all legs at once by a floor
         off, d = track.offsets[0], float(track.duty[0])
         psi = phi[:, None] - off
