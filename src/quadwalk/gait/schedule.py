@@ -377,7 +377,12 @@ def foot_schedule(
     leg_phase = np.empty((F, 4))
     position = np.empty((F, 4, 3))
     footholds, foothold_s, firsts, tds, los = [], [], [], [], []
-    steady = np.all(track.duty == track.duty[0]) and np.all(track.offsets == track.offsets[0])
+    # One gait's offsets are one row broadcast down the grid (stride 0): the same row,
+    # without comparing the broadcast element by element (~0.8 ms on a long walk).
+    off_g = track.offsets
+    steady = np.all(track.duty == track.duty[0]) and (
+        off_g.strides[0] == 0 or np.all(off_g == off_g[0])
+    )
     if steady:  # one gait: every step alike, found for all legs at once by a floor
         off, d = track.offsets[0], float(track.duty[0])
         psi = phi[:, None] - off
@@ -422,7 +427,10 @@ def foot_schedule(
         firsts.append(ks[0])
         tds.append(td)
         los.append(lo)
-    position[:, :, 2] = clearance * swing_bump(w)
+    # Stance feet (w = 0) stay on the ground; numpy's SIMD power takes a slow path
+    # for zeros, which most feet are, so the bump is taken of a stand-in there.
+    lifted = w > 0
+    position[:, :, 2] = np.where(lifted, clearance * swing_bump(np.where(lifted, w, 0.5)), 0.0)
     # Stance feet sit exactly on their foothold (blend = 0 gives a + 0 * (b - a),
     # which is a to the last bit).
     return FootSchedule(
