@@ -422,6 +422,29 @@ def swing_feet(
 
 
 @jit
+def _locate(s: float, s1: NDArray[np.float64], closed: bool, hint: int) -> tuple:
+    """(segment, arc length within the lap, whole laps, next hint) of one arc length ``s``.
+
+    The segment is the first ending after ``s`` (searchsorted side="right"), searched
+    from ``hint``, the last answer: samples come in runs along the path.
+    """
+    L = s1[-1]
+    M = len(s1)
+    if closed and L > 0:
+        lap = np.floor(s / L)
+        s_loc = s - lap * L
+    else:
+        lap = 0.0
+        s_loc = min(max(s, 0.0), L)
+    j = hint
+    while j > 0 and s1[j - 1] > s_loc:
+        j -= 1
+    while j < M and s1[j] <= s_loc:
+        j += 1
+    return min(j, M - 1), s_loc, lap, j
+
+
+@jit
 def path_headings(
     s: NDArray[np.float64],
     s0: NDArray[np.float64],
@@ -448,23 +471,9 @@ def path_headings(
     heading : array, shape (N,)
         Out: radians.
     """
-    L = s1[-1]
-    M = len(s1)
     seg = 0
     for n in range(len(s)):
-        if closed and L > 0:
-            lap = np.floor(s[n] / L)
-            s_loc = s[n] - lap * L
-        else:
-            lap = 0.0
-            s_loc = min(max(s[n], 0.0), L)
-        # The first segment ending after s_loc (searchsorted side="right"), searched
-        # from the last answer: samples come in runs along the path.
-        while seg > 0 and s1[seg - 1] > s_loc:
-            seg -= 1
-        while seg < M and s1[seg] <= s_loc:
-            seg += 1
-        j = min(seg, M - 1)
+        j, s_loc, lap, seg = _locate(s[n], s1, closed, seg)
         t = s_loc - s0[j]
         h = heading0[j] + curvature[j] * t
         heading[n] = h + lap * turn_per_lap if closed else h
@@ -493,23 +502,9 @@ def path_locate(
     seg, t, lap : array, shape (N,)
         Out: segment index, metres from its start, whole laps before it.
     """
-    L = s1[-1]
-    M = len(s1)
     j = 0
     for n in range(len(s)):
-        if closed and L > 0:
-            k = np.floor(s[n] / L)
-            s_loc = s[n] - k * L
-        else:
-            k = 0.0
-            s_loc = min(max(s[n], 0.0), L)
-        # The first segment ending after s_loc (searchsorted side="right"), searched
-        # from the last answer: samples come in runs along the path.
-        while j > 0 and s1[j - 1] > s_loc:
-            j -= 1
-        while j < M and s1[j] <= s_loc:
-            j += 1
-        i = min(j, M - 1)
+        i, s_loc, k, j = _locate(s[n], s1, closed, j)
         seg[n] = i
         t[n] = s_loc - s0[i]
         lap[n] = k
