@@ -25,7 +25,6 @@ from quadwalk.body.transforms import concatenate_quaternions as qmul
 from quadwalk.body.transforms import matrices_from_quaternions
 from quadwalk.body.transforms import quaternions_about_axis as qaxis
 from quadwalk.compiled import kernels
-from quadwalk.gait.patterns import Gait
 from quadwalk.path.io import path_graph_to_dict
 
 NECK_SHARE = (0.35, 0.35, 0.30)  # how neck1, neck2, head split the head's turn
@@ -239,14 +238,27 @@ def _pose_arrays(
     return Q.astype(np.float32), ratio
 
 
-def animation(plan: Plan, Q: NDArray[np.float32], meta: dict[str, Any]) -> Animation:
-    """The :class:`~quadwalk.animation.Animation` of a plan posed with rotations ``Q``."""
+def animation(
+    plan: Plan,
+    Q: NDArray[np.float32],
+    meta: dict[str, Any],
+    *,
+    skeleton: Skeleton | None = None,
+    root: NDArray[np.float64] | None = None,
+    feet: NDArray[np.float64] | None = None,
+    contact: NDArray[np.bool_] | None = None,
+) -> Animation:
+    """The :class:`~quadwalk.animation.Animation` of a plan posed with rotations ``Q``.
+
+    ``skeleton``, ``root`` (F, 3), ``feet`` (F, 4, 3) and ``contact`` (F, 4) replace the
+    plan's dog when another skeleton walked the plan (a rig, :mod:`quadwalk.rig`).
+    """
     tl = plan.timeline
     path_json = ""
     if plan.graph is not None:
         path_json = json.dumps(path_graph_to_dict(plan.graph))
     return Animation(
-        skeleton=plan.skeleton,
+        skeleton=plan.skeleton if skeleton is None else skeleton,
         fps=tl.fps,
         time=tl.time,
         s=tl.s,
@@ -256,17 +268,14 @@ def animation(plan: Plan, Q: NDArray[np.float32], meta: dict[str, Any]) -> Anima
         phase=tl.phase,
         segment=plan.segment.astype(np.int32),
         segment_labels=plan.path.labels,
-        root_position=root_position(plan),
+        root_position=root_position(plan) if root is None else root,
         joint_rotation=Q,
-        foot_position=plan.feet.position,
-        contact=plan.feet.contact,
+        foot_position=plan.feet.position if feet is None else feet,
+        contact=plan.feet.contact if contact is None else contact,
         duty_factor=float(tl.duty[0]),
-        phase_offsets=np.asarray(
-            plan.gait.phase_offsets
-            if isinstance(plan.gait, Gait)
-            else (tl.phase[0] - plan.feet.leg_phase[0]) % 1.0,
-            dtype=float,
-        ),
+        # The first frame's planned offsets, each in [0, 1) (an `auto` walk's used to be
+        # derived from the phases, which could round to 1.000 for 0).
+        phase_offsets=np.asarray(tl.track.offsets[0], dtype=float),
         gait=plan.gait if isinstance(plan.gait, str) else plan.gait.name,
         gait_names=tl.track.names,
         gait_index=tl.gait_index.astype(np.int8),

@@ -12,22 +12,19 @@ and the root's location in its rest frame.
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 from numpy.typing import NDArray
 
+from quadwalk.animate import animation
 from quadwalk.animation import Animation
 from quadwalk.body.skeleton import Skeleton
 from quadwalk.body.transforms import matrices_from_quaternions, quaternions_from_matrices
-from quadwalk.path.io import path_graph_to_dict
 from quadwalk.rig.drive import RigMotion, world_transforms
 
 
 def motion_to_animation(motion: RigMotion) -> Animation:
     """The motion as an :class:`~quadwalk.animation.Animation` of the rig's bones."""
     rig, plan = motion.rig, motion.plan
-    tl = plan.timeline
     rest = rig.rest_world
     pos0 = rest[:, :3, 3]
     R0 = rest[:, :3, :3] / np.linalg.norm(rest[:, :3, :3], axis=-2, keepdims=True)
@@ -42,34 +39,14 @@ def motion_to_animation(motion: RigMotion) -> Animation:
     Q = quaternions_from_matrices(local).astype(np.float32)
     # Bone sizes relative to the Labrador, for the Animation's size field.
     size = motion.geometry.proportions.size
-    sk = Skeleton(names=rig.names, parents=par.copy(), offsets=offsets, size=size)
-    path_json = "" if plan.graph is None else json.dumps(path_graph_to_dict(plan.graph))
-    g = plan.gait
-    track = tl.track
-    return Animation(
-        skeleton=sk,
-        fps=tl.fps,
-        time=tl.time,
-        s=tl.s,
-        curvature=plan.curvature,
-        lean=plan.lean,
-        speed=tl.speed,
-        phase=tl.phase,
-        segment=plan.segment.astype(np.int32),
-        segment_labels=plan.path.labels,
-        root_position=W[:, int(np.flatnonzero(par < 0)[0]), :3, 3],
-        joint_rotation=Q,
-        foot_position=motion.foot_world,
+    return animation(
+        plan,
+        Q,
+        {"size": size, "rig": rig.source, "rig_bones": len(rig)},
+        skeleton=Skeleton(names=rig.names, parents=par.copy(), offsets=offsets, size=size),
+        root=W[:, int(np.flatnonzero(par < 0)[0]), :3, 3],
+        feet=motion.foot_world,
         contact=motion.contact,
-        duty_factor=float(tl.duty[0]),
-        phase_offsets=np.asarray(track.offsets[0], dtype=float),
-        gait=g if isinstance(g, str) else g.name,
-        gait_names=track.names,
-        gait_index=tl.gait_index.astype(np.int8),
-        frame_duty=tl.duty,
-        frame_offsets=tl.phase[:, None] - plan.feet.leg_phase,
-        path_json=path_json,
-        meta={"size": size, "rig": rig.source, "rig_bones": len(rig)},
     )
 
 
