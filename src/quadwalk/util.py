@@ -60,9 +60,15 @@ def check_output_file(file: str | os.PathLike[str], suffix: str | None = None) -
     return target
 
 
-def _pid_alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` may still be writing (this process counts as alive).
+
+    A zombie counts as gone: a killed writer may stay one for a while (PID 1 of a
+    container need not reap it), and it writes nothing more. Off POSIX there is no
+    harmless probe, so every process counts as alive (nothing is cleaned up).
+    """
     if os.name != "posix":
-        return True  # no harmless liveness probe elsewhere: never clean up
+        return True
     if pid == os.getpid():
         return True
     try:
@@ -71,6 +77,9 @@ def _pid_alive(pid: int) -> bool:
         return False
     except OSError:
         return True  # e.g. another user's live process
+    with contextlib.suppress(OSError, IndexError):
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return stat.rpartition(")")[2].split()[0] != "Z"
     return True
 
 
@@ -92,7 +101,7 @@ def clear_stale_temporaries(target: str | os.PathLike[str]) -> list[Path]:
         return removed
     for entry in entries:
         m = next((m for p in names if (m := p.fullmatch(entry.name))), None)
-        if m is None or _pid_alive(int(m.group(1))):
+        if m is None or pid_alive(int(m.group(1))):
             continue
         with contextlib.suppress(OSError):
             os.unlink(entry.path)

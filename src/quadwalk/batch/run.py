@@ -44,7 +44,7 @@ from typing import IO, Any
 
 from quadwalk.batch.spec import BatchSpec, parse_spec
 from quadwalk.errors import InputError
-from quadwalk.util import atomic_write
+from quadwalk.util import atomic_write, pid_alive
 
 #: Every zip entry of an item's .npz carries this time, so its bytes are the same every run.
 ZIP_TIME = (2020, 1, 1, 0, 0, 0)
@@ -190,28 +190,11 @@ def clear_stale(out: FilePath) -> list[FilePath]:
     for p in out.glob(".shard-*.tmp"):
         who = p.name.split(".")[2] if p.name.count(".") >= 3 else ""
         h, _, pid = who.rpartition("-")
-        if h != host or not pid.isdigit() or _alive(int(pid)):
+        if h != host or not pid.isdigit() or pid_alive(int(pid)):
             continue
         shutil.rmtree(p, ignore_errors=True)
         removed.append(p)
     return removed
-
-
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:
-        return True
-    # A killed worker may stay a zombie for a while (PID 1 of a container need not
-    # reap): it has stopped writing, so it counts as gone.
-    with contextlib.suppress(OSError, IndexError):
-        stat = FilePath(f"/proc/{pid}/stat").read_text()
-        return stat.rpartition(")")[2].split()[0] != "Z"
-    return True
 
 
 class Progress:
