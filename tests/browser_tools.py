@@ -93,3 +93,14 @@ def screenshot_glb(
 if __name__ == "__main__":
     res = screenshot_glb(FilePath(sys.argv[1]), FilePath(sys.argv[2]), *map(float, sys.argv[3:4]))
     print(res)
+
+
+def settle(pg: Any) -> None:
+    """Wait until the editor page has no path or walk request pending."""
+    pg.wait_for_timeout(100)
+    pg.wait_for_function("!window.quadwalkEditor.busy()", timeout=120_000)
+
+
+def editor(pg: Any, expr: str) -> Any:
+    """Evaluate ``expr`` on the editor page with ``e`` bound to ``window.quadwalkEditor``."""
+    return pg.evaluate(f"(() => {{ const e = window.quadwalkEditor; return {expr}; }})()")

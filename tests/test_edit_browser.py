@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from browser_tools import CHROMIUM, CHROMIUM_ARGS
+from browser_tools import CHROMIUM, CHROMIUM_ARGS, editor, settle
 from quadwalk.edit.guard import new_token
 from quadwalk.edit.server import make_server
 from quadwalk.path import build_path, load_path_graph, path_graph_from_dict
@@ -75,16 +75,6 @@ def page(server: str) -> Iterator[Any]:
             yield pg
         finally:
             browser.close()
-
-
-def settle(pg: Any) -> None:
-    """Wait until the page has no path or walk request pending."""
-    pg.wait_for_timeout(100)
-    pg.wait_for_function("!window.quadwalkEditor.busy()", timeout=120_000)
-
-
-def editor(pg: Any, expr: str) -> Any:
-    return pg.evaluate(f"(() => {{ const e = window.quadwalkEditor; return {expr}; }})()")
 
 
 def set_playing(pg: Any, on: bool) -> None:

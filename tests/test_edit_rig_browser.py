@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from browser_tools import CHROMIUM, CHROMIUM_ARGS
+from browser_tools import CHROMIUM, CHROMIUM_ARGS, editor, settle
 from quadwalk.edit.guard import new_token
 from quadwalk.edit.server import make_server
 from quadwalk.path import build_path, path_graph_from_dict
@@ -67,15 +67,6 @@ def page() -> Iterator[Any]:
             yield pg
         finally:
             browser.close()
-
-
-def settle(pg: Any) -> None:
-    pg.wait_for_timeout(100)
-    pg.wait_for_function("!window.quadwalkEditor.busy()", timeout=120_000)
-
-
-def editor(pg: Any, expr: str) -> Any:
-    return pg.evaluate(f"(() => {{ const e = window.quadwalkEditor; return {expr}; }})()")
 
 
 def choose(pg: Any, file: FilePath) -> None:
